@@ -1,0 +1,3 @@
+"""impctl — Pinocchio-backed model-based robot control toolkit."""
+
+__version__ = "0.1.0"
