@@ -1,0 +1,73 @@
+"""The controller interface.
+
+A controller is built from its parameters and a :class:`ControllerContext` that holds only
+what the scenario GRANTS it: a nominal, perturbed or identified model (or none), a
+friction estimate (or none), the control period, the tool frame and the reference.
+It never holds the plant or the simulator (robosuite's controllers read the simulator
+state directly; impctl's get the measurements passed in).
+
+Per control step the simulator calls :meth:`Controller.step` with the time, the MEASURED
+joint state and the MEASURED wrench (world axes, the environment's action on the robot
+at the tool frame, [f N; μ N·m]) and the reference setpoint; it returns a :class:`Command`:
+joint torques (N·m) and a dict of quantities to log (same keys and shapes every step).
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+from typing import ClassVar, NamedTuple
+
+import numpy as np
+
+from ..model import RobotModel
+
+
+class Command(NamedTuple):
+    tau: np.ndarray
+    info: dict
+
+
+@dataclass(frozen=True)
+class ControllerContext:
+    """What a controller may know.
+
+    model: the granted model (never the plant's own object), or None for model-free methods.
+    friction: a friction estimate with ``torque(v)`` (N·m), or None.
+    control_dt_s: control period (s). tool_frame: end-effector frame name.
+    reference: the task's reference (``impctl.references.Reference``), sampled by the simulator.
+    duration_s: trial length (s). n_steps: control steps per trial.
+    nq, nv: sizes (known even when no model is granted).
+    """
+
+    model: RobotModel | None
+    friction: object | None
+    control_dt_s: float
+    tool_frame: str
+    reference: object
+    duration_s: float
+    n_steps: int
+    nq: int
+    nv: int
+    q0: np.ndarray
+
+
+class Controller(ABC):
+    """Base class. Subclasses set ``reference_space`` ("joint" or "cartesian") and ``requires_model``."""
+
+    reference_space: ClassVar[str] = "joint"
+    requires_model: ClassVar[bool] = True
+
+    def __init__(self, context: ControllerContext):
+        self.context = context
+
+    def reset(self) -> None:
+        """Called before every trial (internal filters, integrators, counters)."""
+
+    @abstractmethod
+    def step(self, t: float, q: np.ndarray, v: np.ndarray, setpoint, wrench: np.ndarray) -> Command:
+        """Torques for measured (q rad, v rad/s), setpoint (position, velocity, acceleration), wrench."""
+
+    def trial_parameters(self) -> dict:
+        """Parameters a learner may read between trials (logged in summary.json)."""
+        return {}

@@ -1,0 +1,123 @@
+"""Joint-space controllers: gravity-compensated PD and joint impedance with inverse dynamics.
+
+Both accept a learned feed-forward torque profile (``set_feedforward``), the hook the
+P-type ILC baseline (:mod:`impctl.learning.ilc`) uses.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from ..dynamics import RobotDynamics
+from ..exceptions import InvalidGains
+from .base import Command, Controller, ControllerContext
+from .gains import gain_matrix
+
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+class _FeedforwardMixin:
+    """A time-indexed feed-forward torque τ_ff[k] (n_steps, nv), N·m, added to the command."""
+
+    feedforward: np.ndarray | None = None
+
+    def set_feedforward(self, tau_ff: np.ndarray | None) -> None:
+        if tau_ff is not None:
+            tau_ff = np.asarray(tau_ff, dtype=float)
+            shape = (self.context.n_steps, self.context.nv)
+            if tau_ff.shape != shape:
+                raise InvalidGains(f"feed-forward torque: expected shape {shape}, got {tau_ff.shape}")
+        self.feedforward = tau_ff
+
+    def _ff(self, t: float):
+        if self.feedforward is None:
+            return 0.0
+        k = min(int(t / self.context.control_dt_s + 0.5), self.context.n_steps - 1)
+        return self.feedforward[k]
+
+
+class GravityCompensatedPD(_FeedforwardMixin, Controller):
+    """τ = K_p (q_d − q) + K_d (q̇_d − q̇) + ĝ(q) [+ τ_ff(t)].
+
+    ĝ comes from the granted model (none granted: no gravity compensation). K_p in N·m/rad,
+    K_d in N·m·s/rad (scalars, diagonals, or SPD matrices).
+    """
+
+    reference_space = "joint"
+    requires_model = False
+
+    def __init__(self, context: ControllerContext, kp, kd):
+        super().__init__(context)
+        n = context.nv
+        self.kp = gain_matrix(kp, n, "controller.params.kp")
+        self.kd = gain_matrix(kd, n, "controller.params.kd", allow_zero=True)
+        self.dyn = RobotDynamics(context.model) if context.model is not None else None
+        self.feedforward = None
+
+    def step(self, t, q, v, setpoint, wrench):
+        qd, vd, _ = setpoint
+        e = qd - q
+        tau = self.kp @ e + self.kd @ (vd - v)
+        if self.dyn is not None:
+            tau += pin.computeGeneralizedGravity(self.dyn.model, self.dyn.data, q)
+        tau = tau + self._ff(t)
+        return Command(tau, {"joint_error": e})
+
+
+class JointImpedance(_FeedforwardMixin, Controller):
+    """Joint impedance by inverse dynamics with the granted model:
+
+        a_ref = q̈_d + M_d⁻¹ (D_d (q̇_d − q̇) + K_d (q_d − q) + τ_ext)
+        τ     = M̂(q) a_ref + Ĉ(q, q̇) q̇ + ĝ(q) − τ_ext  [+ τ_ff]    (one rnea call)
+
+    With the exact model the closed loop is M_d ë + D_d ė + K_d e = −τ_ext … i.e. the
+    target impedance against the external joint torque τ_ext = Jᵀ f (measured wrench at
+    the tool, used when ``force_feedback``). Units: M_d kg·m², D_d N·m·s/rad, K_d N·m/rad.
+    """
+
+    reference_space = "joint"
+    requires_model = True
+
+    def __init__(self, context: ControllerContext, inertia, stiffness, damping=None, damping_ratio=1.0,
+                 force_feedback: bool = True):
+        super().__init__(context)
+        n = context.nv
+        self.Md = gain_matrix(inertia, n, "controller.params.inertia")
+        self.Kd = gain_matrix(stiffness, n, "controller.params.stiffness")
+        if damping is None:
+            from .gains import damping_from_ratio
+            self.Dd = damping_from_ratio(self.Md, self.Kd, damping_ratio)
+        else:
+            self.Dd = gain_matrix(damping, n, "controller.params.damping", allow_zero=True)
+        self.Md_inv = np.linalg.inv(self.Md)
+        self.Md_inv_Dd = self.Md_inv @ self.Dd
+        self.Md_inv_Kd = self.Md_inv @ self.Kd
+        self.dyn = RobotDynamics(context.model)
+        self.frame_id = context.model.frame_id(context.tool_frame)
+        self.force_feedback = force_feedback
+        self.feedforward = None
+
+    def step(self, t, q, v, setpoint, wrench):
+        model, data = self.dyn.model, self.dyn.data
+        qd, vd, ad = setpoint
+        e = qd - q
+        a_ref = ad + self.Md_inv_Dd @ (vd - v) + self.Md_inv_Kd @ e
+        tau_ext = None
+        if self.force_feedback and wrench.any():
+            J = pin.computeFrameJacobian(model, data, q, self.frame_id, _LWA)
+            tau_ext = J.T @ wrench
+            a_ref = a_ref + self.Md_inv @ tau_ext
+        tau = pin.rnea(model, data, q, v, a_ref).copy()
+        if tau_ext is not None:
+            tau -= tau_ext
+        if self.context.friction is not None:
+            tau += self.context.friction.torque(v)
+        tau = tau + self._ff(t)
+        return Command(tau, {"joint_error": e})
+
+
+from ..registry import register  # noqa: E402
+
+register("controller", "pd_gravity")(GravityCompensatedPD)
+register("controller", "joint_impedance")(JointImpedance)

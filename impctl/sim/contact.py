@@ -1,0 +1,182 @@
+"""Contact environments in physical units.
+
+Each model returns the force (N, world frame) that the environment applies to the robot
+at the contact point (the tool frame's origin). The force sensor and the logs see the
+same force; forward dynamics applies it through the tool frame.
+
+Conventions: a plane is given by a point on its rest surface ``point_m`` and its unit
+``normal`` pointing out of the surface into free space (towards the robot). The signed
+distance of a point x is d = (x − point)·n; penetration δ = −d when positive.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..exceptions import ImpctlError
+
+
+class ContactModel(ABC):
+    """Environment seen from the robot's contact point."""
+
+    #: True when the model never produces a force (lets the simulator skip kinematics).
+    is_free_space: bool = False
+
+    def reset(self, stiffness_scale: float = 1.0) -> None:
+        """Restore the initial internal state (and optionally scale the stiffness for a trial)."""
+
+    @abstractmethod
+    def force(self, position_m: np.ndarray, velocity_mps: np.ndarray) -> np.ndarray:
+        """Force on the robot (N, world frame, shape (3,)) at the contact point."""
+
+    def advance(self, dt_s: float) -> None:
+        """Advance internal dynamics by ``dt_s`` with the force of the last :meth:`force` call."""
+
+    def state(self) -> np.ndarray:
+        """Internal state to log (shape (k,)); empty for static environments."""
+        return _EMPTY
+
+
+_EMPTY = np.zeros(0)
+
+
+class FreeSpace(ContactModel):
+    """No environment: zero force everywhere."""
+
+    is_free_space = True
+
+    def __init__(self):
+        self._zero = np.zeros(3)
+
+    def force(self, position_m, velocity_mps):
+        return self._zero
+
+
+def _unit(normal, label="normal") -> np.ndarray:
+    n = np.asarray(normal, dtype=float)
+    norm = np.linalg.norm(n)
+    if n.shape != (3,) or not norm > 1e-12:
+        raise ImpctlError(f"{label}: expected a non-zero 3-vector, got {normal!r}")
+    return n / norm
+
+
+@dataclass
+class _PlaneGeometry:
+    point_m: np.ndarray
+    normal: np.ndarray
+
+
+class SpringDamperPlane(ContactModel):
+    """Unilateral spring-damper plane (Kelvin–Voigt contact).
+
+    f_n = K δ + D δ̇ for δ > 0, clipped at 0 so the surface pushes and never pulls;
+    force on the robot = f_n n. Stiffness K in N/m, damping D in N·s/m.
+    """
+
+    def __init__(self, stiffness_npm: float, damping_nspm: float, point_m, normal):
+        if not stiffness_npm > 0:
+            raise ImpctlError(f"contact stiffness must be > 0 N/m, got {stiffness_npm}")
+        if damping_nspm < 0:
+            raise ImpctlError(f"contact damping must be >= 0 N·s/m, got {damping_nspm}")
+        self.stiffness_nominal = float(stiffness_npm)
+        self.stiffness = float(stiffness_npm)
+        self.damping = float(damping_nspm)
+        self.point = np.asarray(point_m, dtype=float).reshape(3)
+        self.normal = _unit(normal)
+        self._offset = float(self.point @ self.normal)
+        self._out = np.zeros(3)
+
+    def reset(self, stiffness_scale: float = 1.0) -> None:
+        self.stiffness = self.stiffness_nominal * stiffness_scale
+
+    def force(self, position_m, velocity_mps):
+        n = self.normal
+        penetration = self._offset - (position_m[0] * n[0] + position_m[1] * n[1] + position_m[2] * n[2])
+        if penetration <= 0.0:
+            self._out[:] = 0.0
+            return self._out
+        rate = -(velocity_mps[0] * n[0] + velocity_mps[1] * n[1] + velocity_mps[2] * n[2])
+        fn = self.stiffness * penetration + self.damping * rate
+        if fn < 0.0:
+            fn = 0.0
+        self._out[0] = fn * n[0]
+        self._out[1] = fn * n[1]
+        self._out[2] = fn * n[2]
+        return self._out
+
+
+class MassSpringDamperPlane(ContactModel):
+    """A plane carried by its own mass-spring-damper: under-damped, compliant contact.
+
+    Models a compliant part such as the car door of Roveda section V-B. The surface
+    moves along −n by s ≥ … (m) from its rest position; its dynamics
+
+        m_p s̈ = f_n − k_p s − d_p ṡ
+
+    with f_n = K_c δ + D_c δ̇ ≥ 0 the contact force, δ = −((x − point)·n) − s the
+    penetration of the tool into the moving surface. The robot feels f_n n.
+    Units: m_p kg, k_p and K_c N/m, d_p and D_c N·s/m. The plane's state is integrated
+    with semi-implicit Euler at the physics step.
+    """
+
+    def __init__(self, mass_kg: float, stiffness_npm: float, damping_nspm: float, point_m, normal,
+                 contact_stiffness_npm: float = 1e5, contact_damping_nspm: float = 50.0):
+        for label, value in (("mass_kg", mass_kg), ("stiffness_npm", stiffness_npm),
+                             ("contact_stiffness_npm", contact_stiffness_npm)):
+            if not value > 0:
+                raise ImpctlError(f"moving plane {label} must be > 0, got {value}")
+        if damping_nspm < 0 or contact_damping_nspm < 0:
+            raise ImpctlError("moving plane damping values must be >= 0 N·s/m")
+        self.mass = float(mass_kg)
+        self.stiffness_nominal = float(stiffness_npm)
+        self.stiffness = float(stiffness_npm)
+        self.damping = float(damping_nspm)
+        self.contact_stiffness = float(contact_stiffness_npm)
+        self.contact_damping = float(contact_damping_nspm)
+        self.point = np.asarray(point_m, dtype=float).reshape(3)
+        self.normal = _unit(normal)
+        self._offset = float(self.point @ self.normal)
+        self._out = np.zeros(3)
+        self.s = 0.0
+        self.s_dot = 0.0
+        self._fn = 0.0
+
+    @property
+    def damping_ratio(self) -> float:
+        """ξ of the plane alone, d_p / (2 √(k_p m_p))."""
+        return self.damping / (2.0 * np.sqrt(self.stiffness * self.mass))
+
+    def reset(self, stiffness_scale: float = 1.0) -> None:
+        self.stiffness = self.stiffness_nominal * stiffness_scale
+        self.s = 0.0
+        self.s_dot = 0.0
+        self._fn = 0.0
+
+    def force(self, position_m, velocity_mps):
+        n = self.normal
+        d = position_m[0] * n[0] + position_m[1] * n[1] + position_m[2] * n[2] - self._offset
+        penetration = -d - self.s
+        if penetration <= 0.0:
+            self._fn = 0.0
+            self._out[:] = 0.0
+            return self._out
+        d_dot = velocity_mps[0] * n[0] + velocity_mps[1] * n[1] + velocity_mps[2] * n[2]
+        fn = self.contact_stiffness * penetration + self.contact_damping * (-d_dot - self.s_dot)
+        if fn < 0.0:
+            fn = 0.0
+        self._fn = fn
+        self._out[0] = fn * n[0]
+        self._out[1] = fn * n[1]
+        self._out[2] = fn * n[2]
+        return self._out
+
+    def advance(self, dt_s: float) -> None:
+        acc = (self._fn - self.stiffness * self.s - self.damping * self.s_dot) / self.mass
+        self.s_dot += acc * dt_s
+        self.s += self.s_dot * dt_s
+
+    def state(self) -> np.ndarray:
+        return np.array([self.s, self.s_dot])

@@ -1,0 +1,45 @@
+"""Time integrators on the configuration manifold (``pin.integrate``).
+
+``semi_implicit_euler``: v⁺ = v + a(q, v) h, q⁺ = q ⊕ v⁺ h — symplectic for a
+conservative system, first order. ``rk4``: classical fourth-order Runge–Kutta of
+(q, v) with the input held over the step (zero-order hold), q-increments composed on
+the manifold. Both take ``accel(q, v) -> a`` (nv,).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+import pinocchio as pin
+
+AccelFn = Callable[[np.ndarray, np.ndarray], np.ndarray]
+
+
+def semi_implicit_euler(model: pin.Model, q: np.ndarray, v: np.ndarray, a: np.ndarray, h: float):
+    """One semi-implicit Euler step given the acceleration ``a`` at (q, v). Returns (q⁺, v⁺)."""
+    v_next = v + a * h
+    return pin.integrate(model, q, v_next * h), v_next
+
+
+def rk4(model: pin.Model, q: np.ndarray, v: np.ndarray, accel: AccelFn, h: float, a1: np.ndarray | None = None):
+    """One RK4 step of q̇ = v, v̇ = accel(q, v). ``a1`` may pass accel(q, v) if already known."""
+    k1v = accel(q, v) if a1 is None else a1
+    k1q = v
+    q2 = pin.integrate(model, q, k1q * (0.5 * h))
+    v2 = v + k1v * (0.5 * h)
+    k2v = accel(q2, v2)
+    k2q = v2
+    q3 = pin.integrate(model, q, k2q * (0.5 * h))
+    v3 = v + k2v * (0.5 * h)
+    k3v = accel(q3, v3)
+    k3q = v3
+    q4 = pin.integrate(model, q, k3q * h)
+    v4 = v + k3v * h
+    k4v = accel(q4, v4)
+    k4q = v4
+    dq = (k1q + 2.0 * k2q + 2.0 * k3q + k4q) * (h / 6.0)
+    return pin.integrate(model, q, dq), v + (k1v + 2.0 * k2v + 2.0 * k3v + k4v) * (h / 6.0)
+
+
+INTEGRATORS = ("semi_implicit_euler", "rk4")

@@ -1,0 +1,90 @@
+"""Sensors with seeded noise and an optional first-order low-pass filter.
+
+All randomness comes from the ``np.random.Generator`` handed to :meth:`reset` (drawn from
+the scenario seed); nothing here creates its own generator.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..exceptions import ImpctlError
+
+
+class LowPass:
+    """First-order low-pass y⁺ = y + α (u − y), α = 1 − exp(−2π f_c dt) (cut-off f_c in Hz)."""
+
+    def __init__(self, cutoff_hz: float | None, dt_s: float, size: int):
+        if cutoff_hz is not None and not cutoff_hz > 0:
+            raise ImpctlError(f"low-pass cutoff must be > 0 Hz or null, got {cutoff_hz}")
+        self.alpha = 1.0 if cutoff_hz is None else 1.0 - float(np.exp(-2.0 * np.pi * cutoff_hz * dt_s))
+        self.y = np.zeros(size)
+        self._primed = False
+
+    def reset(self):
+        self.y[:] = 0.0
+        self._primed = False
+
+    def __call__(self, u: np.ndarray) -> np.ndarray:
+        if self.alpha >= 1.0:
+            return u
+        if not self._primed:
+            self.y[:] = u
+            self._primed = True
+        else:
+            self.y += self.alpha * (u - self.y)
+        return self.y
+
+
+class JointStateSensor:
+    """Measured (q, v) = true + N(0, σ²) per component; σ_q in rad, σ_v in rad/s."""
+
+    def __init__(self, nq: int, nv: int, position_noise_rad: float = 0.0, velocity_noise_radps: float = 0.0):
+        if position_noise_rad < 0 or velocity_noise_radps < 0:
+            raise ImpctlError("joint sensor noise standard deviations must be >= 0")
+        self.nq, self.nv = nq, nv
+        self.sq, self.sv = float(position_noise_rad), float(velocity_noise_radps)
+        self.rng: np.random.Generator | None = None
+
+    def reset(self, rng: np.random.Generator):
+        self.rng = rng
+
+    def measure(self, q: np.ndarray, v: np.ndarray):
+        if self.sq > 0.0:
+            q = q + self.rng.normal(0.0, self.sq, self.nq)
+        if self.sv > 0.0:
+            v = v + self.rng.normal(0.0, self.sv, self.nv)
+        return q, v
+
+
+class ForceTorqueSensor:
+    """Wrench sensor at the tool frame: world-aligned [f (N); μ (N·m)] with noise and low-pass.
+
+    noise: ``"gaussian"`` (σ = ``noise_n``) or ``"uniform"`` (amplitude ``noise_n``, as Li/Ge
+    section 4's force noise); applied to the force components, torque components get
+    ``noise_n`` × ``torque_noise_ratio`` (m).
+    """
+
+    def __init__(self, noise_n: float = 0.0, noise: str = "gaussian", cutoff_hz: float | None = None,
+                 dt_s: float = 1e-3, torque_noise_ratio: float = 0.1):
+        if noise not in ("gaussian", "uniform"):
+            raise ImpctlError(f"force sensor noise must be 'gaussian' or 'uniform', got {noise!r}")
+        if noise_n < 0:
+            raise ImpctlError(f"force sensor noise must be >= 0 N, got {noise_n}")
+        self.noise_n = float(noise_n)
+        self.kind = noise
+        self.scale = np.array([1.0, 1.0, 1.0, torque_noise_ratio, torque_noise_ratio, torque_noise_ratio])
+        self.filter = LowPass(cutoff_hz, dt_s, 6)
+        self.rng: np.random.Generator | None = None
+
+    def reset(self, rng: np.random.Generator):
+        self.rng = rng
+        self.filter.reset()
+
+    def measure(self, wrench: np.ndarray) -> np.ndarray:
+        if self.noise_n > 0.0:
+            if self.kind == "gaussian":
+                wrench = wrench + self.rng.normal(0.0, self.noise_n, 6) * self.scale
+            else:
+                wrench = wrench + self.rng.uniform(-self.noise_n, self.noise_n, 6) * self.scale
+        return self.filter(wrench)

@@ -1,0 +1,193 @@
+"""The closed-loop simulator: rates, the loop, and the divergence policy.
+
+``control_dt`` must be an integer multiple of ``physics_dt``: the controller's torque is
+held (zero-order hold) over ``control_dt / physics_dt`` physics steps. The simulator
+never sleeps. A non-finite or exploding state ends the trial with status ``"diverged"``
+and keeps the samples recorded until then (raise instead with ``divergence="raise"``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..controllers.base import Controller
+from ..exceptions import ImpctlError, SimulationDiverged
+from ..trajectory import Trajectory
+from .contact import ContactModel, FreeSpace
+from .integrators import INTEGRATORS, rk4
+from .plant import Plant
+from .sensors import ForceTorqueSensor, JointStateSensor
+
+import pinocchio as pin
+
+
+def check_timesteps(physics_dt: float, control_dt: float) -> int:
+    """Number of physics steps per control step; ImpctlError naming both values otherwise."""
+    if not physics_dt > 0 or not control_dt > 0:
+        raise ImpctlError(f"time steps must be > 0 s, got physics_dt={physics_dt}, control_dt={control_dt}")
+    ratio = control_dt / physics_dt
+    n = int(round(ratio))
+    if n < 1 or abs(ratio - n) > 1e-9 * max(1.0, ratio):
+        raise ImpctlError(
+            f"control_dt ({control_dt} s) must be an integer multiple of physics_dt ({physics_dt} s); "
+            f"their ratio is {ratio:.6g}"
+        )
+    return n
+
+
+class Simulator:
+    """Runs a controller against the plant and an environment for one trial.
+
+    Args:
+        plant: the true robot (:class:`Plant`).
+        environment: a :class:`ContactModel` (default free space).
+        physics_dt_s, control_dt_s: integration and control periods (s).
+        integrator: ``"semi_implicit_euler"`` or ``"rk4"``.
+        joint_sensor, force_sensor: measurement models (default: exact).
+        velocity_bound_radps: |q̇| beyond this counts as divergence (rad/s).
+        divergence: ``"status"`` (end the trial, keep the data) or ``"raise"``.
+    """
+
+    def __init__(self, plant: Plant, environment: ContactModel | None = None, *, physics_dt_s: float = 1e-3,
+                 control_dt_s: float = 1e-3, integrator: str = "semi_implicit_euler",
+                 joint_sensor: JointStateSensor | None = None, force_sensor: ForceTorqueSensor | None = None,
+                 velocity_bound_radps: float = 100.0, divergence: str = "status"):
+        if integrator not in INTEGRATORS:
+            raise ImpctlError(f"unknown integrator {integrator!r}; accepted: {', '.join(INTEGRATORS)}")
+        if divergence not in ("status", "raise"):
+            raise ImpctlError(f"divergence policy must be 'status' or 'raise', got {divergence!r}")
+        self.substeps = check_timesteps(physics_dt_s, control_dt_s)
+        self.plant = plant
+        self.environment = environment or FreeSpace()
+        self.physics_dt = float(physics_dt_s)
+        self.control_dt = float(control_dt_s)
+        self.integrator = integrator
+        self.joint_sensor = joint_sensor or JointStateSensor(plant.nq, plant.nv)
+        self.force_sensor = force_sensor or ForceTorqueSensor(dt_s=control_dt_s)
+        self.velocity_bound = float(velocity_bound_radps)
+        self.divergence = divergence
+
+    def run(self, controller: Controller, reference, q0, v0=None, *, duration_s: float,
+            rng: np.random.Generator, env_stiffness_scale: float = 1.0, metadata: dict | None = None) -> Trajectory:
+        """Simulate one trial of ``duration_s`` from (q0, v0); returns the recorded :class:`Trajectory`."""
+        plant, env = self.plant, self.environment
+        model = plant.model
+        nq, nv = plant.nq, plant.nv
+        n_steps = int(round(duration_s / self.control_dt))
+        if n_steps < 1:
+            raise ImpctlError(f"duration ({duration_s} s) is shorter than one control step ({self.control_dt} s)")
+        q = np.array(q0, dtype=float)
+        v = np.zeros(nv) if v0 is None else np.array(v0, dtype=float)
+        if q.shape != (nq,) or v.shape != (nv,):
+            raise ImpctlError(f"initial state: expected q ({nq},) and v ({nv},), got {q.shape} and {v.shape}")
+        env.reset(env_stiffness_scale)
+        self.joint_sensor.reset(rng)
+        self.force_sensor.reset(rng)
+        controller.reset()
+
+        dim = reference.dim
+        log_t = np.arange(n_steps) * self.control_dt
+        log_q = np.empty((n_steps, nq))
+        log_v = np.empty((n_steps, nv))
+        log_tau = np.empty((n_steps, nv))
+        log_pd = np.empty((n_steps, dim))
+        log_vd = np.empty((n_steps, dim))
+        log_ad = np.empty((n_steps, dim))
+        log_wm = np.zeros((n_steps, 6))
+        log_wt = np.zeros((n_steps, 6))
+        log_pos = np.empty((n_steps, 3))
+        log_rot = np.empty((n_steps, 3, 3))
+        n_env = len(env.state())
+        log_env = np.zeros((n_steps, n_env))
+        info_logs: dict[str, np.ndarray] = {}
+
+        h = self.physics_dt
+        free = env.is_free_space
+        wrench_true = np.zeros(6)
+        substeps = self.substeps
+        bound = self.velocity_bound
+        status, message = "ok", ""
+        accel = plant.acceleration
+        sample = reference.sample
+        step = controller.step
+        sense_joints = self.joint_sensor.measure
+        sense_wrench = self.force_sensor.measure
+        use_rk4 = self.integrator == "rk4"
+        integrate = pin.integrate
+
+        # contact state at the initial configuration (for the first measurement)
+        pos, vel, rot = plant.contact_point_state(q, v)
+        if not free:
+            wrench_true[:3] = env.force(pos, vel)
+
+        k = 0
+        for k in range(n_steps):
+            t = log_t[k]
+            log_q[k] = q
+            log_v[k] = v
+            log_pos[k] = pos
+            log_rot[k] = rot
+            if n_env:
+                log_env[k] = env.state()
+            qm, vm = sense_joints(q, v)
+            wm = sense_wrench(wrench_true)
+            setpoint = sample(t)
+            tau_cmd, info = step(t, qm, vm, setpoint, wm)
+            tau = plant.saturate(tau_cmd)
+            log_tau[k] = tau
+            log_pd[k] = setpoint[0]
+            log_vd[k] = setpoint[1]
+            log_ad[k] = setpoint[2]
+            log_wm[k] = wm
+            log_wt[k] = wrench_true
+            if info:
+                if k == 0:
+                    for key, value in info.items():
+                        info_logs[key] = np.zeros((n_steps, *np.shape(value)))
+                for key, value in info.items():
+                    info_logs[key][k] = value
+            for _ in range(substeps):
+                if free:
+                    a = accel(q, v, tau)
+                    if use_rk4:
+                        q, v = rk4(model, q, v, lambda qq, vv: accel(qq, vv, tau), h, a1=a)
+                    else:
+                        v = v + a * h
+                        q = integrate(model, q, v * h)
+                else:
+                    f = env.force(pos, vel)
+                    a = accel(q, v, tau, f, rot)
+                    if use_rk4:
+                        def contact_accel(qq, vv):
+                            p2, v2, r2 = plant.contact_point_state(qq, vv)
+                            return accel(qq, vv, tau, env.force(p2, v2), r2)
+                        contact_accel_a1 = a
+                        pos, vel, rot = None, None, None
+                        q, v = rk4(model, q, v, contact_accel, h, a1=contact_accel_a1)
+                    else:
+                        v = v + a * h
+                        q = integrate(model, q, v * h)
+                    env.advance(h)
+                pos, vel, rot = plant.contact_point_state(q, v)
+                if not free:
+                    wrench_true[:3] = env.force(pos, vel)
+            if not (np.abs(v).max() < bound):
+                status = "diverged"
+                message = (f"state diverged at t = {t + self.control_dt:.4f} s: "
+                           f"max |q̇| = {np.abs(v).max():.3g} rad/s exceeds {bound:g} rad/s or is not finite")
+                if self.divergence == "raise":
+                    raise SimulationDiverged(message, time=t + self.control_dt)
+                break
+        n = k + 1
+        traj = Trajectory(
+            t=log_t[:n], q=log_q[:n], v=log_v[:n], tau=log_tau[:n],
+            desired_position=log_pd[:n], desired_velocity=log_vd[:n], desired_acceleration=log_ad[:n],
+            wrench_measured=log_wm[:n], wrench_true=log_wt[:n], tool_position=log_pos[:n],
+            tool_rotation=log_rot[:n], env_state=log_env[:n],
+            info={key: val[:n] for key, val in info_logs.items()},
+            status=status, message=message,
+            metadata={"reference_space": reference.space, "control_dt_s": self.control_dt,
+                      "physics_dt_s": self.physics_dt, "integrator": self.integrator,
+                      "tool_frame": plant.contact_frame, **(metadata or {})},
+        )
+        return traj
