@@ -1,0 +1,177 @@
+"""``impctl`` command line: run | validate | list | view | identify.
+
+Bad input exits with status 2 and one clear message on stderr (no traceback). A learning
+run stops after the current trial on Ctrl-C and keeps what finished (status ``stopped``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import signal
+import sys
+import time
+from pathlib import Path
+
+from .exceptions import ImpctlError
+
+EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
+
+
+class _Progress:
+    """A one-line progress bar on stderr for runs with several trials."""
+
+    def __init__(self, stream=sys.stderr):
+        self.stream = stream
+        self.t0 = time.perf_counter()
+
+    def __call__(self, k: int, total: int, record: dict) -> None:
+        width = 24
+        done = int(width * k / max(total, 1))
+        elapsed = time.perf_counter() - self.t0
+        status = record.get("status", "")
+        self.stream.write(f"\r[{'#' * done}{'.' * (width - done)}] trial {k}/{total} {status} {elapsed:6.1f} s")
+        if k >= total:
+            self.stream.write("\n")
+        self.stream.flush()
+
+    def finish(self):
+        self.stream.write("\n")
+        self.stream.flush()
+
+
+def _cmd_run(args) -> int:
+    from .experiment import run_scenario
+    from .scenario import load_scenario
+
+    scenario = load_scenario(args.scenario, args.set or [], seed=args.seed)
+    out = Path(args.out) if args.out else Path("results") / scenario.name
+    interrupted = {"flag": False}
+
+    def on_sigint(signum, frame):
+        if interrupted["flag"] or not scenario.is_learning:
+            raise KeyboardInterrupt
+        interrupted["flag"] = True
+        sys.stderr.write("\ninterrupt: stopping after the current trial (Ctrl-C again to abort)\n")
+
+    previous = signal.signal(signal.SIGINT, on_sigint)
+    progress = _Progress() if scenario.is_learning else None
+    try:
+        result = run_scenario(scenario, out, viewer=False if args.no_viewer else None,
+                              progress=progress, should_stop=lambda: interrupted["flag"])
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    summary = result.summary
+    print(f"status: {summary['status']}")
+    metrics = summary["metrics"]
+    for key, value in metrics.items():
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            print(f"  {key}: {value:.6g}")
+        elif isinstance(value, str):
+            print(f"  {key}: {value}")
+    print(f"results: {out}/")
+    return EXIT_OK if summary["status"] in ("ok", "stopped") else EXIT_FAILED
+
+
+def _cmd_validate(args) -> int:
+    from .scenario import load_scenario
+
+    scenario = load_scenario(args.scenario, args.set or [])
+    print(f"{args.scenario}: valid ({scenario.name})")
+    return EXIT_OK
+
+
+def _cmd_list(args) -> int:
+    from . import registry
+    from .model import available_robots
+    from .resources import bundled_scenarios
+
+    print("robots:")
+    for name, source in available_robots().items():
+        print(f"  {name:14s} {source}")
+    print("scenarios:")
+    for name, path in bundled_scenarios().items():
+        print(f"  {name:28s} {path}")
+    print("controllers: " + ", ".join(registry.names("controller")))
+    print("learners:    " + ", ".join(registry.names("learner")))
+    return EXIT_OK
+
+
+def _cmd_view(args) -> int:
+    from .viewing import view_results
+
+    url = view_results(Path(args.dir), open_browser=not args.no_browser)
+    print(f"viewer: {url}  (Ctrl-C to stop)")
+    try:
+        while True:
+            time.sleep(1.0)
+    except KeyboardInterrupt:
+        return EXIT_OK
+
+
+def _cmd_identify(args) -> int:
+    try:
+        from .identification import identify_from_source
+    except ImportError as exc:
+        raise ImpctlError(f"identification is not available: {exc}") from None
+    source = Path(args.source)
+    if not source.is_file():
+        from .scenario import resolve_scenario_path
+        source = resolve_scenario_path(args.source)
+    out = Path(args.out) if args.out else Path("results") / f"identify_{source.stem}"
+    summary = identify_from_source(source, out, seed=args.seed)
+    for key, value in summary.items():
+        if isinstance(value, (int, float, str)) and not isinstance(value, bool):
+            print(f"  {key}: {value}")
+    print(f"results: {out}/")
+    return EXIT_OK
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from . import __version__
+
+    parser = argparse.ArgumentParser(prog="impctl", description="Learning and adaptive impedance control toolkit")
+    parser.add_argument("--version", action="version", version=f"impctl {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True)
+    p = sub.add_parser("run", help="run a scenario and write results")
+    p.add_argument("scenario", help="scenario YAML file or bundled scenario name")
+    p.add_argument("--out", help="results directory (default results/<name>)")
+    p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario key (repeatable)")
+    p.add_argument("--seed", type=int, help="override the scenario seed")
+    p.add_argument("--no-viewer", action="store_true", help="do not write viewer.html")
+    p.set_defaults(func=_cmd_run)
+    p = sub.add_parser("validate", help="check a scenario without running it")
+    p.add_argument("scenario")
+    p.add_argument("--set", action="append", metavar="KEY=VALUE")
+    p.set_defaults(func=_cmd_validate)
+    p = sub.add_parser("list", help="bundled robots, scenarios, controllers and learners")
+    p.set_defaults(func=_cmd_list)
+    p = sub.add_parser("view", help="serve a results directory's scene live on 127.0.0.1")
+    p.add_argument("dir")
+    p.add_argument("--no-browser", action="store_true")
+    p.set_defaults(func=_cmd_view)
+    p = sub.add_parser("identify", help="identify dynamics from a scenario or a robot log")
+    p.add_argument("source", help="scenario YAML or CSV/NPZ log")
+    p.add_argument("--out")
+    p.add_argument("--seed", type=int)
+    p.set_defaults(func=_cmd_identify)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # argparse already printed its usage message
+        return int(exc.code) if isinstance(exc.code, int) else EXIT_USAGE
+    try:
+        return args.func(args)
+    except ImpctlError as exc:
+        print(f"impctl: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print("impctl: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,189 @@
+"""Run a built scenario (single trial or iterative learning) and write its results.
+
+Results directory:
+- ``summary.json``: ``{"status", "scenario" (resolved), "metrics", "trials", "impctl_version", ...}``
+- ``trajectory.npz``: the recorded trajectory (learning runs: one entry per kept trial,
+  ``trial_001/...``; see :mod:`impctl.trajectory`)
+- PNG plots and ``viewer.html`` when requested (``impctl.viz``, imported lazily).
+Every file is written atomically; a learning run writes summary.json after each trial so a
+crash or Ctrl-C keeps what finished.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from . import __version__
+from . import metrics as M
+from .learning.runner import run_trials
+from .scenario import Experiment, Scenario, build, make_stop_rule
+from .trajectory import Trajectory, _json_default, atomic_write_text, save_trajectories
+
+
+@dataclass
+class RunResult:
+    summary: dict
+    trajectories: dict[str, Trajectory] = field(default_factory=dict)
+    out_dir: Path | None = None
+    files: list[Path] = field(default_factory=list)
+
+
+def trial_metrics(traj: Trajectory, task: dict) -> dict:
+    """The runner's standard metrics of one trial (units in the key names)."""
+    out: dict = {"duration_s": float(traj.t[-1] + traj.metadata.get("control_dt_s", 0.0)) if len(traj) else 0.0}
+    if len(traj) == 0:
+        return out
+    if traj.reference_space == "cartesian":
+        track = M.position_tracking(traj.desired_position, traj.tool_position)
+        out["position_error_rms_m"], out["position_error_max_m"] = track["rms"], track["max"]
+    else:
+        track = M.position_tracking(traj.desired_position, traj.q)
+        out["joint_error_rms_rad"], out["joint_error_max_rad"] = track["rms"], track["max"]
+    out["torque_total_variation_nm"] = M.torque_total_variation(traj.tau)
+    force = traj.wrench_true[:, :3]
+    if np.any(force):
+        axis = np.asarray(task["force_axis"], dtype=float)
+        axis = axis / np.linalg.norm(axis)
+        fn = force @ axis
+        out["force_max_n"] = float(fn.max())
+        out["force_final_n"] = float(fn[-1])
+        target = task.get("force_target_n")
+        if target is not None:
+            contact = np.nonzero(np.abs(fn) > task["contact_threshold_n"])[0]
+            t0 = float(traj.t[contact[0]]) if len(contact) else float(traj.t[-1])
+            out["contact_time_s"] = t0
+            window = min(0.2, 0.25 * (traj.t[-1] - traj.t[0]))
+            out["force_steady_state_error_n"] = float(M.steady_state_error(traj.t, fn, target, window=window))
+            out["force_rms_error_n"] = M.force_rms_error(traj.t, fn, target, t_start=t0)
+            if len(contact):
+                mask = traj.t >= t0
+                out["force_overshoot"] = M.overshoot(traj.t[mask], fn[mask], target, initial=0.0)
+                ts = M.settling_time(traj.t[mask], fn[mask], target, band=task["settling_band"], initial=0.0)
+                out["force_settling_time_s"] = float(ts - t0) if np.isfinite(ts) else None
+    return out
+
+
+def _env_scale(exp: Experiment, trial_rng: np.random.Generator) -> float:
+    lo, hi = exp.stiffness_scale_range
+    return float(trial_rng.uniform(lo, hi)) if hi > lo else float(lo)
+
+
+def _summary(scenario: Scenario, status: str, metrics: dict, trials: list, extra: dict | None = None) -> dict:
+    out = {"status": status, "scenario": scenario.resolved, "metrics": metrics, "trials": trials,
+           "impctl_version": __version__, "seed": scenario.seed}
+    if extra:
+        out.update(extra)
+    return out
+
+
+def write_summary(out_dir: Path, summary: dict) -> Path:
+    path = Path(out_dir) / "summary.json"
+    atomic_write_text(path, json.dumps(summary, indent=2, default=_json_default, allow_nan=True) + "\n")
+    return path
+
+
+def run_scenario(scenario: Scenario, out_dir: Path | None = None, *, viewer: bool | None = None,
+                 plots: bool | None = None, progress: Callable[[int, int, dict], None] | None = None,
+                 should_stop: Callable[[], bool] = lambda: False) -> RunResult:
+    """Build and run ``scenario``; write results to ``out_dir`` when given."""
+    exp = build(scenario)
+    outputs = scenario.resolved["outputs"]
+    viewer = outputs["viewer"] if viewer is None else viewer
+    plots = outputs["plots"] if plots is None else plots
+    task = scenario.resolved["task"]
+    duration = scenario.resolved["simulation"]["duration_s"]
+    meta = {"scenario": scenario.name, "seed": scenario.seed, "robot": exp.robot.name}
+    if out_dir is not None:
+        out_dir = Path(out_dir)
+        out_dir.mkdir(parents=True, exist_ok=True)
+
+    def run_trial(k, rng, trial_rng):
+        scale = _env_scale(exp, trial_rng)
+        return exp.simulator.run(exp.controller, exp.reference, exp.q0, exp.v0, duration_s=duration, rng=rng,
+                                 env_stiffness_scale=scale, metadata={**meta, "trial": k, "env_stiffness_scale": scale})
+
+    result = RunResult(summary={}, out_dir=out_dir)
+    if exp.learner is None:
+        traj = run_trial(1, np.random.default_rng(scenario.seed), np.random.default_rng([scenario.seed, 1]))
+        metrics = trial_metrics(traj, task)
+        metrics["status"] = traj.status
+        extra = {"message": traj.message} if traj.message else None
+        result.summary = _summary(scenario, traj.status, metrics, [], extra)
+        result.trajectories = {"": traj}
+        if progress:
+            progress(1, 1, metrics)
+    else:
+        stop = make_stop_rule(scenario)
+        keep_all = scenario.resolved["learner"]["keep_trials"] == "all"
+        kept: dict[int, Trajectory] = {}
+
+        def on_trial(record):
+            if progress:
+                progress(record["k"], stop.max_trials, record)
+            if out_dir is not None:
+                partial = _summary(scenario, "running", {}, trials_so_far)
+                write_summary(out_dir, partial)
+
+        trials_so_far: list = []
+
+        def on_trial_wrapped(record):
+            trials_so_far.append(record)
+            on_trial(record)
+
+        lr = run_trials(run_trial, exp.controller, exp.learner, stop, seed=scenario.seed,
+                        trial_metrics=lambda tr: trial_metrics(tr, task), on_trial=on_trial_wrapped,
+                        should_stop=should_stop, keep=lambda k: True)
+        trajectories = lr.trajectories
+        ks = sorted(trajectories)
+        best = lr.best_trial if lr.best_trial is not None else ks[-1]
+        chosen = ks if keep_all else sorted({ks[0], best, ks[-1]})
+        kept = {k: trajectories[k] for k in chosen}
+        result.trajectories = {f"trial_{k:03d}": kept[k] for k in kept}
+        metrics = {"trials_run": len(lr.trials), "best_trial": best, "stop_reason": lr.stop_reason,
+                   "first": lr.trials[0], "last": lr.trials[-1], "learned": exp.learner.result()}
+        result.summary = _summary(scenario, lr.status, metrics, lr.trials)
+    if out_dir is not None:
+        result.files.append(write_summary(out_dir, result.summary))
+        if outputs["trajectory"]:
+            path = out_dir / "trajectory.npz"
+            single = result.trajectories.get("")
+            save_trajectories(path, single if single is not None else result.trajectories)
+            result.files.append(path)
+        if plots:
+            result.files.extend(_plots(out_dir, result))
+        if viewer:
+            result.files.extend(_viewer(out_dir, exp, result))
+    return result
+
+
+def _plots(out_dir: Path, result: RunResult) -> list[Path]:
+    try:
+        from .viz.plots import write_plots
+    except ImportError:
+        from ._basic_plots import write_basic_plots as write_plots
+    return list(write_plots(out_dir, result.summary, result.trajectories))
+
+
+def _viewer(out_dir: Path, exp: Experiment, result: RunResult) -> list[Path]:
+    try:
+        from .viz.viewer import write_viewer_html
+    except ImportError:
+        return []
+    path = write_viewer_html(out_dir / "viewer.html", exp.robot, result.trajectories,
+                             environment=exp.scenario.resolved["environment"] | {"point_resolved_m": _env_point(exp)},
+                             title=exp.scenario.name)
+    return [Path(path)]
+
+
+def _env_point(exp: Experiment):
+    env = exp.scenario.resolved["environment"]
+    if env["kind"] == "free":
+        return None
+    if env.get("point_m") is not None:
+        return env["point_m"]
+    return (exp.tool_position0_m + np.asarray(env["point_offset_m"])).tolist()

@@ -1,0 +1,59 @@
+"""The learner interface: updated between trials of an iterative-learning run.
+
+A learner sees what the controller is granted (never the plant): the context below, the
+controller object it tunes, and each finished trial's recorded :class:`Trajectory` —
+measurements only (the runner hands it the trajectory the sensors saw: measured wrench,
+commanded torque, and the joint state, which are measured quantities on a real robot).
+
+Life cycle per run: ``prepare(controller, 1)`` → trial 1 → ``update(1, traj)`` →
+``prepare(controller, 2)`` → … A diverged trial is passed to ``update`` like any other
+(``traj.status == "diverged"``, data kept up to the divergence); the learner decides
+what to do with it (Roveda: shrink the gains). ``update`` returns the trial's metrics
+(numbers or lists, JSON-serialisable); the key ``"stop"`` (bool) with ``"stop_reason"``
+(str) asks the runner to end the run after this trial (a method's own exit strategy).
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..model import RobotModel
+
+
+@dataclass(frozen=True)
+class LearnerContext:
+    """model: the granted model or None; control_dt_s (s); n_steps per trial; nq, nv; the
+    reference; tool_frame; duration_s; rng: a generator seeded from the scenario for the
+    learner's own random draws (initial weights, exploration)."""
+
+    model: RobotModel | None
+    control_dt_s: float
+    n_steps: int
+    nq: int
+    nv: int
+    reference: object
+    tool_frame: str
+    duration_s: float
+    rng: np.random.Generator
+
+
+class Learner(ABC):
+    """Base class of iterative learners; subclasses register with ``@register("learner", name)``."""
+
+    def __init__(self, context: LearnerContext):
+        self.context = context
+
+    @abstractmethod
+    def prepare(self, controller, k: int) -> None:
+        """Configure ``controller`` for trial ``k`` (1-based) from what was learned so far."""
+
+    @abstractmethod
+    def update(self, k: int, trajectory) -> dict:
+        """Learn from finished trial ``k``; return its metrics (see module docstring)."""
+
+    def result(self) -> dict:
+        """The learned result (e.g. the best trial's parameters) for summary.json."""
+        return {}
