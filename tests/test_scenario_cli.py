@@ -1,0 +1,180 @@
+"""Scenario validation, the CLI's exit codes and messages, results files, determinism."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from impctl.cli import main
+from impctl.exceptions import ScenarioError
+from impctl.experiment import run_scenario
+from impctl.resources import bundled_scenarios, data_dir
+from impctl.scenario import load_scenario
+from impctl.trajectory import load_trajectories
+
+QUICKSTART = data_dir("scenarios") / "quickstart.yaml"
+
+
+def write_variant(tmp_path: Path, edit, name="variant.yaml") -> str:
+    raw = yaml.safe_load(QUICKSTART.read_text())
+    edit(raw)
+    path = tmp_path / name
+    path.write_text(yaml.safe_dump(raw))
+    return str(path)
+
+
+def cli_error(args, capsys) -> str:
+    code = main(args)
+    captured = capsys.readouterr()
+    assert code == 2, (code, captured.err)
+    assert "Traceback" not in captured.err
+    return captured.err.strip()
+
+
+def test_unknown_key(tmp_path, capsys):
+    f = write_variant(tmp_path, lambda r: r["controller"].update(parmas={}))
+    assert cli_error(["validate", f], capsys) == (
+        f"impctl: error: {f}: controller.parmas: unknown key; accepted keys here: "
+        "friction, model, model_perturbation, params, type"
+    )
+
+
+def test_unknown_controller_parameter(tmp_path, capsys):
+    f = write_variant(tmp_path, lambda r: r["controller"]["params"].update(damping_limits=[0, 1]))
+    err = cli_error(["validate", f], capsys)
+    assert err.startswith(f"impctl: error: {f}: controller.params.damping_limits: unknown parameter of "
+                          "'cartesian_impedance'; accepted: inertia, stiffness, damping, damping_ratio,")
+
+
+def test_wrong_type_and_shape(tmp_path, capsys):
+    f = write_variant(tmp_path, lambda r: r["simulation"].update(duration_s="long"))
+    assert cli_error(["validate", f], capsys) == (
+        f"impctl: error: {f}: simulation.duration_s: expected a number, got str 'long'"
+    )
+    f = write_variant(tmp_path, lambda r: r["robot"].update(q0=[0.0, 1.0]))
+    assert cli_error(["validate", f], capsys) == f"impctl: error: {f}: robot.q0: expected 6 values, got 2"
+
+
+def test_stiffness_not_spd(tmp_path, capsys):
+    f = write_variant(tmp_path, lambda r: r["controller"]["params"].update(stiffness=[1000, 1000, -5, 100, 100, 100]))
+    assert cli_error(["validate", f], capsys) == (
+        f"impctl: error: {f}: controller.params.stiffness: must be positive semi-definite, smallest eigenvalue -5"
+    )
+
+
+def test_nonpositive_dt(tmp_path, capsys):
+    f = write_variant(tmp_path, lambda r: r["simulation"].update(physics_dt_s=0))
+    assert cli_error(["validate", f], capsys) == f"impctl: error: {f}: simulation.physics_dt_s: must be > 0, got 0"
+
+
+def test_rates_not_divisible(tmp_path, capsys):
+    f = write_variant(tmp_path, lambda r: r["simulation"].update(control_dt_s=0.0025))
+    assert cli_error(["validate", f], capsys) == (
+        f"impctl: error: {f}: simulation.control_dt_s: control_dt (0.0025 s) must be an integer multiple of "
+        "physics_dt (0.001 s); their ratio is 2.5"
+    )
+
+
+def test_missing_robot_urdf_and_frame(tmp_path, capsys):
+    f = write_variant(tmp_path, lambda r: r["robot"].update(name="ur11"))
+    assert cli_error(["validate", f], capsys).startswith(
+        f"impctl: error: {f}: robot.name: unknown robot 'ur11': not a known name and not an existing .urdf file; "
+        "known robots: panda, planar_2dof,"
+    )
+    f = write_variant(tmp_path, lambda r: r["robot"].update(name=None, urdf="missing/arm.urdf"))
+    assert cli_error(["validate", f], capsys) == (
+        f"impctl: error: {f}: robot.urdf: URDF file not found: {(tmp_path / 'missing/arm.urdf').resolve()}"
+    )
+    f = write_variant(tmp_path, lambda r: r["robot"].update(tool_frame="flange"))
+    assert cli_error(["validate", f], capsys).startswith(
+        f"impctl: error: {f}: robot.tool_frame: robot 'ur10' has no frame 'flange'; valid frames: universe,"
+    )
+
+
+def test_missing_required_and_bad_yaml(tmp_path, capsys):
+    f = write_variant(tmp_path, lambda r: r.pop("reference"))
+    assert cli_error(["validate", f], capsys) == f"impctl: error: {f}: reference: required key is missing"
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("name: x\nrobot: [unclosed\n")
+    assert cli_error(["validate", str(bad)], capsys).startswith(f"impctl: error: {bad}: not valid YAML (line 3")
+    assert cli_error(["validate", str(tmp_path / "none.yaml")], capsys).startswith(
+        f"impctl: error: scenario file not found: {tmp_path / 'none.yaml'}; bundled scenarios:"
+    )
+
+
+def test_set_overrides_go_through_validation(capsys):
+    assert cli_error(["validate", str(QUICKSTART), "--set", "simulation.integrator=leapfrog"], capsys) == (
+        f"impctl: error: {QUICKSTART}: simulation.integrator: got 'leapfrog'; accepted: semi_implicit_euler, rk4"
+    )
+    assert cli_error(["validate", str(QUICKSTART), "--set", "controller.type"], capsys) == (
+        f"impctl: error: {QUICKSTART}: --set expects KEY=VALUE, got 'controller.type'"
+    )
+    s = load_scenario(QUICKSTART, ["environment.stiffness_npm=8000", "plant.sensors.force_noise_n=0"])
+    assert s.resolved["environment"]["stiffness_npm"] == 8000.0
+    assert s.resolved["plant"]["sensors"]["force_noise_n"] == 0.0
+
+
+def test_environment_point_rules(tmp_path):
+    f = write_variant(tmp_path, lambda r: r["environment"].update(point_m=[0, 0, 0]))
+    with pytest.raises(ScenarioError, match="give exactly one of point_m"):
+        load_scenario(f)
+
+
+def test_quickstart_results_and_determinism(tmp_path):
+    s = load_scenario(QUICKSTART, ["simulation.duration_s=1.5"])
+    a = run_scenario(s, tmp_path / "a", viewer=False, plots=False)
+    b = run_scenario(load_scenario(QUICKSTART, ["simulation.duration_s=1.5"]), tmp_path / "b", viewer=False, plots=False)
+    sa = json.loads((tmp_path / "a" / "summary.json").read_text())
+    sb = json.loads((tmp_path / "b" / "summary.json").read_text())
+    assert sa == sb
+    assert sa["status"] == "ok" and sa["scenario"]["name"] == "quickstart"
+    assert sa["impctl_version"]
+    trajs = load_trajectories(tmp_path / "a" / "trajectory.npz")
+    traj = trajs[""]
+    np.testing.assert_array_equal(traj.wrench_measured, a.trajectories[""].wrench_measured)
+    for name in ("t", "q", "v", "tau", "tool_position", "desired_position", "wrench_measured", "wrench_true"):
+        assert getattr(traj, name).shape[0] == 1500
+    # a different seed changes the sensor noise, hence the numbers
+    c = run_scenario(load_scenario(QUICKSTART, ["simulation.duration_s=1.5"], seed=7), None, viewer=False, plots=False)
+    assert not np.array_equal(c.trajectories[""].wrench_measured, traj.wrench_measured)
+    assert b.summary["metrics"] == a.summary["metrics"]
+
+
+def test_quickstart_presses_with_ten_newtons():
+    result = run_scenario(load_scenario(QUICKSTART), None, viewer=False, plots=False)
+    m = result.summary["metrics"]
+    assert result.summary["status"] == "ok"
+    assert m["force_final_n"] == pytest.approx(10.0, rel=0.03)
+
+
+def test_divergence_is_a_status_not_a_crash(tmp_path):
+    s = load_scenario(QUICKSTART, ["simulation.duration_s=0.5", "simulation.velocity_bound_radps=0.01"])
+    result = run_scenario(s, tmp_path, viewer=False, plots=False)
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["status"] == "diverged" and "exceeds 0.01 rad/s" in summary["message"]
+    assert len(load_trajectories(tmp_path / "trajectory.npz")[""].t) == len(result.trajectories[""].t) > 0
+
+
+def test_console_script_exit_code(tmp_path):
+    f = write_variant(tmp_path, lambda r: r["simulation"].update(duration_s=-1))
+    proc = subprocess.run([sys.executable, "-m", "impctl.cli", "validate", f], capture_output=True, text=True)
+    assert proc.returncode == 2
+    assert proc.stderr.strip() == f"impctl: error: {f}: simulation.duration_s: must be > 0, got -1"
+
+
+@pytest.mark.parametrize("name", sorted(bundled_scenarios()))
+def test_every_bundled_scenario_runs(name, tmp_path):
+    """Each bundled scenario validates and runs (learning runs: 2 trials here; full runs in benchmarks/)."""
+    overrides = []
+    raw = yaml.safe_load(bundled_scenarios()[name].read_text())
+    if raw.get("learner"):
+        overrides.append("learner.trials=2")
+    result = run_scenario(load_scenario(bundled_scenarios()[name], overrides), tmp_path, viewer=False, plots=False)
+    assert result.summary["status"] in ("ok", "stopped"), result.summary.get("message")
+    assert (tmp_path / "summary.json").is_file()
