@@ -148,7 +148,7 @@ def test_sensors_are_seeded_and_filtered():
     w = np.zeros(6)
     np.testing.assert_array_equal(s1.measure(w), s2.measure(w))
     uni = ForceTorqueSensor(0.01, noise="uniform")
-    uni.reset(np.random.default_rng(0))
+    uni.reset(np.random.default_rng(0), 2000)
     samples = np.array([uni.measure(w)[:3] for _ in range(2000)])
     assert np.abs(samples).max() <= 0.01
     assert samples.std() == pytest.approx(0.01 / np.sqrt(3), rel=0.1)

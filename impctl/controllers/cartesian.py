@@ -11,7 +11,7 @@ robot, world axes). With the exact model and h measured, the closed loop is the 
 impedance M Δẍ + D Δẋ + K Δx = h (Roveda's stated result).
 
 Deviations from the paper, on purpose:
-- Orientation error e_R = R_d log₃(R_dᵀ R) ∈ ℝ³ (world axes), the rotation vector of the
+- Orientation error e_R = R_d log₃(R_dᵀ R) = log₃(R R_dᵀ) ∈ ℝ³ (world axes), the rotation vector of the
   compliant frame relative to the desired frame (Roveda's R_c^d = R_dᵀR_c), instead of
   intrinsic Euler angles φ_cd with the transformation T(φ): the log map has no
   representation singularity for rotations below π, does not depend on an axis order,
@@ -32,6 +32,9 @@ from __future__ import annotations
 
 import numpy as np
 import pinocchio as pin
+from scipy.linalg.lapack import dposv as _dposv
+
+_dot, _subtract = np.dot, np.subtract
 
 from ..dynamics import RobotDynamics
 from ..exceptions import InvalidGains
@@ -96,64 +99,72 @@ class CartesianImpedance(Controller):
             if R.shape != (3, 3) or not np.allclose(R.T @ R, np.eye(3), atol=1e-6) or np.linalg.det(R) < 0:
                 raise InvalidGains("controller.params.orientation: expected a 3x3 rotation matrix")
             self.R_d = R
-        self._dx = np.zeros(6)
-        self._dxd = np.zeros(6)
+        self.R_dT = np.ascontiguousarray(self.R_d.T)
+        # G maps z = [ẋ − ẋ_d; Δx; h; ẍ_d] (21) to the target acceleration ẍ* (6) of eq. (32);
+        # the impedance matrices act on the selected axes only (other rows are zero).
+        full_minv = np.zeros((6, 6))
+        full_d = np.zeros((6, 6))
+        full_k = np.zeros((6, 6))
+        ix = np.ix_(self.rows, self.rows)
+        full_minv[ix], full_d[ix], full_k[ix] = self.Minv, self.MinvD, self.MinvK
+        self._G = np.zeros((6, 21))
+        self._G[:, 0:6] = -full_d
+        self._G[:, 6:12] = -full_k
+        self._G[:, 12:18] = full_minv
+        self._G[0:3, 18:21] = np.eye(3)
+        self._z = np.zeros(21)
+        z = self._z
+        # contiguous views into z: twist (6), its linear part (3), Δp (3), e_R (3), h (6), ẍ_d (3)
+        self._z_views = (z[0:6], z[0:3], z[6:9], z[9:12], z[12:18], z[18:21])
         self._zero_nv = np.zeros(self.nv)
-        self._eye_m = np.eye(m)
-        self._full = m == 6 and not self.redundant
+        self._lam2_eye = self.lam2 * np.eye(m)
+        self._full = m == 6
         self._info = {}
 
     def step(self, t, q, v, setpoint, wrench):
         model, data, fid = self.model, self.data, self.fid
         pd, vd, ad = setpoint
-        # kinematics with q̈ = 0: frame placement, velocity and classical acceleration (= J̇ q̇)
+        # One forward pass with q̈ = 0 gives the placement, and the frame's classical
+        # acceleration is then exactly J̇ q̇ (no finite differences, no extra pass).
         pin.forwardKinematics(model, data, q, v, self._zero_nv)
         oMf = pin.updateFramePlacement(model, data, fid)
-        twist = pin.getFrameVelocity(model, data, fid, _LWA).vector
-        jdot_v = pin.getFrameClassicalAcceleration(model, data, fid, _LWA).vector
-        pin.computeJointJacobians(model, data, q)
+        pin.computeJointJacobians(model, data)
         J = pin.getFrameJacobian(model, data, fid, _LWA)
-        dx = self._dx
-        dx[:3] = oMf.translation - pd
-        R_d = self.R_d
-        dx[3:] = R_d @ pin.log3(R_d.T @ oMf.rotation)
-        dxd = self._dxd
-        dxd[:] = twist
-        dxd[:3] -= vd[:3]
-        rows = self.rows
-        if self._full:
-            h = wrench if self.force_feedback else 0.0
-            xdd = -(self.MinvD @ dxd) - self.MinvK @ dx - jdot_v
-            xdd[:3] += ad
-            if self.force_feedback:
-                xdd += self.Minv @ wrench
-            Js = J
-        else:
-            h = wrench[rows] if self.force_feedback else 0.0
-            xdd = -(self.MinvD @ dxd[rows]) - self.MinvK @ dx[rows] - jdot_v[rows]
-            acc_d = np.zeros(6)
-            acc_d[:3] = ad[:3]
-            xdd += acc_d[rows]
-            if self.force_feedback:
-                xdd += self.Minv @ h
-            Js = J[rows]
-        JJt = Js @ Js.T
-        if self.lam2:
-            JJt += self.lam2 * self._eye_m
-        y = np.linalg.solve(JJt, xdd)
-        gamma = Js.T @ y
-        if self.redundant:
-            # null-space posture: (I − J⁺J) γ_null with J⁺ = Jᵀ(JJᵀ+λ²I)⁻¹
-            g_null = self.kn * (self.posture - q) - self.dn * v
-            gamma += g_null - Js.T @ np.linalg.solve(JJt, Js @ g_null)
-        tau = pin.rnea(model, data, q, v, gamma).copy()
+        jdot_v = pin.getFrameClassicalAcceleration(model, data, fid, _LWA).vector
+        # z = [ẋ − ẋ_d (6); Δx (6); h (6); ẍ_d (3)] so that ẍ* − J̇q̇ = G z − J̇q̇ is one product
+        z, zv = self._z, self._z_views
+        _dot(J, v, out=zv[0])
+        _subtract(zv[1], vd, out=zv[1])
+        _subtract(oMf.translation, pd, out=zv[2])
+        # e_R = R_d log₃(R_dᵀ R) = log₃(R R_dᵀ) (adjoint identity): one product fewer
+        zv[3][:] = pin.log3(oMf.rotation.dot(self.R_dT))
         if self.force_feedback:
-            tau -= Js.T @ h
+            zv[4][:] = wrench
+        zv[5][:] = ad
+        xdd = self._G.dot(z)                 # Roveda eq. (32), all rows
+        xdd -= jdot_v
+        if self._full:
+            Js, xs, hs = J, xdd, z[12:18]
+        else:
+            rows = self.rows
+            Js, xs, hs = J[rows], xdd[rows], z[12:18][rows]
+        # Roveda eq. (31) with the damped pseudo-inverse J⁺ = Jᵀ (J Jᵀ + λ² I)⁻¹
+        A = Js.dot(Js.T)
+        A += self._lam2_eye
+        _, y, fail = _dposv(A, xs)
+        if fail:  # J Jᵀ singular (only possible with λ = 0): least squares instead of Cholesky
+            y = np.linalg.lstsq(A, xs, rcond=None)[0]
+        gamma = Js.T.dot(y)
+        if self.redundant:
+            # null-space posture (I − J⁺J) γ_null
+            g_null = self.kn * (self.posture - q) - self.dn * v
+            gamma += g_null - Js.T.dot(_dposv(A, Js.dot(g_null))[1])
+        # Roveda eq. (30): τ = M̂ γ + Ĉ q̇ + ĝ (+ ĥ_f) − Jᵀ h, the first three in one rnea call
+        tau = pin.rnea(model, data, q, v, gamma) - Js.T.dot(hs)
         if self.friction is not None:
             tau += self.friction.torque(v)
-        info = self._info
-        info["pose_error"] = dx.copy()
-        return Command(tau, info)
+        self._info["pose_error"] = z[6:12]
+        return Command(tau, self._info)
 
     def trial_parameters(self):
         return {"stiffness_diag": np.diag(self.K).tolist(), "damping_diag": np.diag(self.D).tolist()}

@@ -94,17 +94,14 @@ class SpringDamperPlane(ContactModel):
 
     def force(self, position_m, velocity_mps):
         n = self.normal
-        penetration = self._offset - (position_m[0] * n[0] + position_m[1] * n[1] + position_m[2] * n[2])
+        penetration = self._offset - float(n.dot(position_m))
         if penetration <= 0.0:
             self._out[:] = 0.0
             return self._out
-        rate = -(velocity_mps[0] * n[0] + velocity_mps[1] * n[1] + velocity_mps[2] * n[2])
-        fn = self.stiffness * penetration + self.damping * rate
+        fn = self.stiffness * penetration - self.damping * float(n.dot(velocity_mps))
         if fn < 0.0:
             fn = 0.0
-        self._out[0] = fn * n[0]
-        self._out[1] = fn * n[1]
-        self._out[2] = fn * n[2]
+        np.multiply(n, fn, out=self._out)
         return self._out
 
 
@@ -157,20 +154,16 @@ class MassSpringDamperPlane(ContactModel):
 
     def force(self, position_m, velocity_mps):
         n = self.normal
-        d = position_m[0] * n[0] + position_m[1] * n[1] + position_m[2] * n[2] - self._offset
-        penetration = -d - self.s
+        penetration = self._offset - float(n.dot(position_m)) - self.s
         if penetration <= 0.0:
             self._fn = 0.0
             self._out[:] = 0.0
             return self._out
-        d_dot = velocity_mps[0] * n[0] + velocity_mps[1] * n[1] + velocity_mps[2] * n[2]
-        fn = self.contact_stiffness * penetration + self.contact_damping * (-d_dot - self.s_dot)
+        fn = self.contact_stiffness * penetration - self.contact_damping * (float(n.dot(velocity_mps)) + self.s_dot)
         if fn < 0.0:
             fn = 0.0
         self._fn = fn
-        self._out[0] = fn * n[0]
-        self._out[1] = fn * n[1]
-        self._out[2] = fn * n[2]
+        np.multiply(n, fn, out=self._out)
         return self._out
 
     def advance(self, dt_s: float) -> None:

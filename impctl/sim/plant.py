@@ -75,9 +75,9 @@ class Plant:
         """q̈ (nv,) for applied torque ``tau`` (already saturated) and contact force (N, world)."""
         if self.friction is not None:
             tau = tau - self.friction.torque(v)
-        if force_world is None:
+        if force_world is None or not force_world.any():
             return pin.aba(self.model, self.data, q, v, tau)
         # contact force at the frame origin → the frame's local axes → the parent joint frame
-        local = pin.Force(rotation.T @ force_world, self._zeros3)
+        local = pin.Force(rotation.T.dot(force_world), self._zeros3)
         self._fext[self._joint_id] = self._frame_in_joint.act(local)
         return pin.aba(self.model, self.data, q, v, tau, self._fext)

@@ -37,23 +37,33 @@ class LowPass:
 
 
 class JointStateSensor:
-    """Measured (q, v) = true + N(0, σ²) per component; σ_q in rad, σ_v in rad/s."""
+    """Measured (q, v) = true + N(0, σ²) per component; σ_q in rad, σ_v in rad/s.
+
+    The noise of a whole trial is drawn at :meth:`reset` (one vectorised draw from the
+    trial's generator, so a trial's noise depends only on the seed), then read per sample.
+    """
 
     def __init__(self, nq: int, nv: int, position_noise_rad: float = 0.0, velocity_noise_radps: float = 0.0):
         if position_noise_rad < 0 or velocity_noise_radps < 0:
             raise ImpctlError("joint sensor noise standard deviations must be >= 0")
         self.nq, self.nv = nq, nv
         self.sq, self.sv = float(position_noise_rad), float(velocity_noise_radps)
-        self.rng: np.random.Generator | None = None
+        self.exact = self.sq == 0.0 and self.sv == 0.0
+        self._nq_noise = self._nv_noise = None
+        self._k = 0
 
-    def reset(self, rng: np.random.Generator):
-        self.rng = rng
+    def reset(self, rng: np.random.Generator, n_samples: int = 1):
+        self._k = 0
+        self._nq_noise = rng.normal(0.0, self.sq, (n_samples, self.nq)) if self.sq > 0 else None
+        self._nv_noise = rng.normal(0.0, self.sv, (n_samples, self.nv)) if self.sv > 0 else None
 
     def measure(self, q: np.ndarray, v: np.ndarray):
-        if self.sq > 0.0:
-            q = q + self.rng.normal(0.0, self.sq, self.nq)
-        if self.sv > 0.0:
-            v = v + self.rng.normal(0.0, self.sv, self.nv)
+        k = self._k
+        self._k = k + 1
+        if self._nq_noise is not None:
+            q = q + self._nq_noise[k % len(self._nq_noise)]
+        if self._nv_noise is not None:
+            v = v + self._nv_noise[k % len(self._nv_noise)]
         return q, v
 
 
@@ -75,16 +85,24 @@ class ForceTorqueSensor:
         self.kind = noise
         self.scale = np.array([1.0, 1.0, 1.0, torque_noise_ratio, torque_noise_ratio, torque_noise_ratio])
         self.filter = LowPass(cutoff_hz, dt_s, 6)
-        self.rng: np.random.Generator | None = None
+        self.exact = self.noise_n == 0.0 and self.filter.alpha >= 1.0
+        self._noise = None
+        self._k = 0
 
-    def reset(self, rng: np.random.Generator):
-        self.rng = rng
+    def reset(self, rng: np.random.Generator, n_samples: int = 1):
+        """Restart the filter and draw the trial's noise (n_samples × 6) from ``rng``."""
         self.filter.reset()
-
-    def measure(self, wrench: np.ndarray) -> np.ndarray:
+        self._k = 0
+        self._noise = None
         if self.noise_n > 0.0:
             if self.kind == "gaussian":
-                wrench = wrench + self.rng.normal(0.0, self.noise_n, 6) * self.scale
+                self._noise = rng.normal(0.0, self.noise_n, (n_samples, 6)) * self.scale
             else:
-                wrench = wrench + self.rng.uniform(-self.noise_n, self.noise_n, 6) * self.scale
+                self._noise = rng.uniform(-self.noise_n, self.noise_n, (n_samples, 6)) * self.scale
+
+    def measure(self, wrench: np.ndarray) -> np.ndarray:
+        k = self._k
+        self._k = k + 1
+        if self._noise is not None:
+            wrench = wrench + self._noise[k % len(self._noise)]
         return self.filter(wrench)

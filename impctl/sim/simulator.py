@@ -9,6 +9,7 @@ and keeps the samples recorded until then (raise instead with ``divergence="rais
 from __future__ import annotations
 
 import numpy as np
+import pinocchio as pin
 
 from ..controllers.base import Controller
 from ..exceptions import ImpctlError, SimulationDiverged
@@ -17,8 +18,6 @@ from .contact import ContactModel, FreeSpace
 from .integrators import INTEGRATORS, rk4
 from .plant import Plant
 from .sensors import ForceTorqueSensor, JointStateSensor
-
-import pinocchio as pin
 
 
 def check_timesteps(physics_dt: float, control_dt: float) -> int:
@@ -44,7 +43,7 @@ class Simulator:
         physics_dt_s, control_dt_s: integration and control periods (s).
         integrator: ``"semi_implicit_euler"`` or ``"rk4"``.
         joint_sensor, force_sensor: measurement models (default: exact).
-        velocity_bound_radps: |q̇| beyond this counts as divergence (rad/s).
+        velocity_bound_radps: ‖q̇‖ beyond this (or a non-finite state) counts as divergence (rad/s).
         divergence: ``"status"`` (end the trial, keep the data) or ``"raise"``.
     """
 
@@ -81,18 +80,16 @@ class Simulator:
         if q.shape != (nq,) or v.shape != (nv,):
             raise ImpctlError(f"initial state: expected q ({nq},) and v ({nv},), got {q.shape} and {v.shape}")
         env.reset(env_stiffness_scale)
-        self.joint_sensor.reset(rng)
-        self.force_sensor.reset(rng)
+        self.joint_sensor.reset(rng, n_steps)
+        self.force_sensor.reset(rng, n_steps)
         controller.reset()
 
-        dim = reference.dim
         log_t = np.arange(n_steps) * self.control_dt
+        # the reference is sampled for the whole trial at once (it is a function of time only)
+        log_pd, log_vd, log_ad = (np.ascontiguousarray(x) for x in reference.sample_many(log_t))
         log_q = np.empty((n_steps, nq))
         log_v = np.empty((n_steps, nv))
         log_tau = np.empty((n_steps, nv))
-        log_pd = np.empty((n_steps, dim))
-        log_vd = np.empty((n_steps, dim))
-        log_ad = np.empty((n_steps, dim))
         log_wm = np.zeros((n_steps, 6))
         log_wt = np.zeros((n_steps, 6))
         log_pos = np.empty((n_steps, 3))
@@ -104,21 +101,27 @@ class Simulator:
         h = self.physics_dt
         free = env.is_free_space
         wrench_true = np.zeros(6)
+        force_true = wrench_true[:3]
         substeps = self.substeps
-        bound = self.velocity_bound
+        bound2 = self.velocity_bound**2
         status, message = "ok", ""
         accel = plant.acceleration
-        sample = reference.sample
+        saturate = plant.saturate
+        contact_state = plant.contact_point_state
+        env_force = env.force
+        env_advance = env.advance
         step = controller.step
+        joints_exact = self.joint_sensor.exact
+        wrench_exact = self.force_sensor.exact
         sense_joints = self.joint_sensor.measure
         sense_wrench = self.force_sensor.measure
         use_rk4 = self.integrator == "rk4"
         integrate = pin.integrate
+        dot = np.dot
 
-        # contact state at the initial configuration (for the first measurement)
-        pos, vel, rot = plant.contact_point_state(q, v)
+        pos, vel, rot = contact_state(q, v)
         if not free:
-            wrench_true[:3] = env.force(pos, vel)
+            force_true[:] = env_force(pos, vel)
 
         k = 0
         for k in range(n_steps):
@@ -129,17 +132,17 @@ class Simulator:
             log_rot[k] = rot
             if n_env:
                 log_env[k] = env.state()
-            qm, vm = sense_joints(q, v)
-            wm = sense_wrench(wrench_true)
-            setpoint = sample(t)
-            tau_cmd, info = step(t, qm, vm, setpoint, wm)
-            tau = plant.saturate(tau_cmd)
+            if joints_exact:
+                qm, vm = q, v
+            else:
+                qm, vm = sense_joints(q, v)
+            wm = wrench_true if wrench_exact else sense_wrench(wrench_true)
+            if not (free and wrench_exact):
+                log_wm[k] = wm
+                log_wt[k] = wrench_true
+            tau_cmd, info = step(t, qm, vm, (log_pd[k], log_vd[k], log_ad[k]), wm)
+            tau = saturate(tau_cmd)
             log_tau[k] = tau
-            log_pd[k] = setpoint[0]
-            log_vd[k] = setpoint[1]
-            log_ad[k] = setpoint[2]
-            log_wm[k] = wm
-            log_wt[k] = wrench_true
             if info:
                 if k == 0:
                     for key, value in info.items():
@@ -148,33 +151,29 @@ class Simulator:
                     info_logs[key][k] = value
             for _ in range(substeps):
                 if free:
-                    a = accel(q, v, tau)
                     if use_rk4:
-                        q, v = rk4(model, q, v, lambda qq, vv: accel(qq, vv, tau), h, a1=a)
+                        q, v = rk4(model, q, v, lambda qq, vv: accel(qq, vv, tau), h)
                     else:
-                        v = v + a * h
+                        v = v + accel(q, v, tau) * h
                         q = integrate(model, q, v * h)
                 else:
-                    f = env.force(pos, vel)
-                    a = accel(q, v, tau, f, rot)
                     if use_rk4:
                         def contact_accel(qq, vv):
-                            p2, v2, r2 = plant.contact_point_state(qq, vv)
-                            return accel(qq, vv, tau, env.force(p2, v2), r2)
-                        contact_accel_a1 = a
-                        pos, vel, rot = None, None, None
-                        q, v = rk4(model, q, v, contact_accel, h, a1=contact_accel_a1)
+                            p2, v2, r2 = contact_state(qq, vv)
+                            return accel(qq, vv, tau, env_force(p2, v2), r2)
+                        q, v = rk4(model, q, v, contact_accel, h)
                     else:
-                        v = v + a * h
+                        v = v + accel(q, v, tau, force_true, rot) * h
                         q = integrate(model, q, v * h)
-                    env.advance(h)
-                pos, vel, rot = plant.contact_point_state(q, v)
+                    env_advance(h)
+                pos, vel, rot = contact_state(q, v)
                 if not free:
-                    wrench_true[:3] = env.force(pos, vel)
-            if not (np.abs(v).max() < bound):
+                    force_true[:] = env_force(pos, vel)
+            if not dot(v, v) < bound2:
                 status = "diverged"
+                vnorm = float(np.sqrt(dot(v, v)))
                 message = (f"state diverged at t = {t + self.control_dt:.4f} s: "
-                           f"max |q̇| = {np.abs(v).max():.3g} rad/s exceeds {bound:g} rad/s or is not finite")
+                           f"‖q̇‖ = {vnorm:.3g} rad/s exceeds {self.velocity_bound:g} rad/s or is not finite")
                 if self.divergence == "raise":
                     raise SimulationDiverged(message, time=t + self.control_dt)
                 break
