@@ -1,3 +1,51 @@
-"""impctl — Pinocchio-backed model-based robot control toolkit."""
+"""impctl — Pinocchio-backed model-based robot control toolkit.
+
+Public API (``import impctl`` never imports meshcat; the viewer lives in ``impctl.viz``)::
+
+    from impctl import load_robot, RobotDynamics, load_scenario, run_scenario
+"""
 
 __version__ = "0.1.0"
+
+from .dynamics import RobotDynamics
+from .exceptions import (
+    IdentificationError,
+    ImpctlError,
+    InvalidGains,
+    LogFormatError,
+    ModelError,
+    ScenarioError,
+    SimulationDiverged,
+)
+from .experiment import RunResult, run_scenario
+from .model import Payload, RobotModel, available_robots, load_robot
+from .scenario import Scenario, build, load_scenario
+from .sim.plant import Plant
+from .sim.simulator import Simulator
+from .trajectory import Trajectory, load_trajectories, save_trajectories
+
+__all__ = [
+    "__version__",
+    "IdentificationError",
+    "ImpctlError",
+    "InvalidGains",
+    "LogFormatError",
+    "ModelError",
+    "Payload",
+    "Plant",
+    "RobotDynamics",
+    "RobotModel",
+    "RunResult",
+    "Scenario",
+    "ScenarioError",
+    "SimulationDiverged",
+    "Simulator",
+    "Trajectory",
+    "available_robots",
+    "build",
+    "load_robot",
+    "load_scenario",
+    "load_trajectories",
+    "run_scenario",
+    "save_trajectories",
+]
