@@ -575,6 +575,7 @@ def build(scenario: Scenario, *, _robot: RobotModel | None = None) -> Experiment
     context = ControllerContext(
         model=ctrl_model, friction=ctrl_friction, control_dt_s=sim_cfg["control_dt_s"], tool_frame=robot.tool_frame,
         reference=reference, duration_s=sim_cfg["duration_s"], n_steps=n_steps, nq=robot.nq, nv=robot.nv, q0=q0,
+        kinematics=robot, rng=np.random.default_rng([scenario.seed, 0xC7A1]),
     )
     controller = _construct(c, cls, context, ctrl["params"], "controller.params")
 

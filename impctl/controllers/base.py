@@ -37,7 +37,12 @@ class ControllerContext:
     control_dt_s: control period (s). tool_frame: end-effector frame name.
     reference: the task's reference (``impctl.references.Reference``), sampled by the simulator.
     duration_s: trial length (s). n_steps: control steps per trial.
-    nq, nv: sizes (known even when no model is granted).
+    nq, nv: sizes (known even when no model is granted). q0: the initial configuration (rad).
+    kinematics: the robot's kinematic model, granted to every controller, also model-free
+    ones (link lengths and joint axes are known to any controller that computes a tool
+    pose). Only its kinematics may be used: model-free methods must not read its inertias.
+    rng: a generator seeded from the scenario for the controller's own random draws
+    (network initialisation, exploration).
     """
 
     model: RobotModel | None
@@ -50,6 +55,8 @@ class ControllerContext:
     nq: int
     nv: int
     q0: np.ndarray
+    kinematics: RobotModel | None = None
+    rng: np.random.Generator | None = None
 
 
 class Controller(ABC):
