@@ -13,7 +13,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/impctl run scenarios/quickstart.yaml --out results/quickstart
+	$(BIN)/impctl run scenarios/ur10_force_tracking.yaml --out results/ur10_force_tracking
 
 test: $(STAMP)
 	$(BIN)/python -m pytest

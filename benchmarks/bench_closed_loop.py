@@ -49,7 +49,7 @@ def main() -> None:
 
     floors, loops = [], []
     traj = None
-    for r in range(args.repeats):
+    for _ in range(args.repeats):
         floors.append(bare_floor(exp.robot, exp.q0, n, dt))
         t0 = time.perf_counter()
         traj = sim.run(ctrl, ref, exp.q0, duration_s=duration, rng=np.random.default_rng(scenario.seed))
@@ -67,12 +67,18 @@ def main() -> None:
         lat.append(time.perf_counter_ns() - t0)
     lat_us = np.array(lat) / 1e3
 
-    print(f"quickstart: {n} control steps of {dt * 1e3:g} ms, physics {sim.physics_dt * 1e3:g} ms, repeats {args.repeats}")
+    print(
+        f"quickstart: {n} control steps of {dt * 1e3:g} ms, physics {sim.physics_dt * 1e3:g} ms, repeats {args.repeats}"
+    )
     print(f"bare aba + Euler floor     : {floor * 1e6:7.2f} us/step")
-    print(f"closed loop (median)       : {loop * 1e6:7.2f} us/step  = {1 / loop:9.0f} steps/s  "
-          f"= {dt / loop:6.1f}x real time")
+    print(
+        f"closed loop (median)       : {loop * 1e6:7.2f} us/step  = {1 / loop:9.0f} steps/s  "
+        f"= {dt / loop:6.1f}x real time"
+    )
     print(f"closed loop / floor        : {loop / floor:7.2f}x")
-    print(f"controller step latency    : median {np.median(lat_us):6.2f} us, p99 {np.percentile(lat_us, 99):6.2f} us")
+    print(
+        f"controller step latency    : median {np.median(lat_us):6.2f} us, p99 {np.percentile(lat_us, 99):6.2f} us"
+    )
     print(f"all closed-loop repeats us : {', '.join(f'{x * 1e6:.1f}' for x in loops)}")
 
 

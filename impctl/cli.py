@@ -29,7 +29,9 @@ class _Progress:
         done = int(width * k / max(total, 1))
         elapsed = time.perf_counter() - self.t0
         status = record.get("status", "")
-        self.stream.write(f"\r[{'#' * done}{'.' * (width - done)}] trial {k}/{total} {status} {elapsed:6.1f} s")
+        self.stream.write(
+            f"\r[{'#' * done}{'.' * (width - done)}] trial {k}/{total} {status} {elapsed:6.1f} s"
+        )
         if k >= total:
             self.stream.write("\n")
         self.stream.flush()
@@ -56,8 +58,13 @@ def _cmd_run(args) -> int:
     previous = signal.signal(signal.SIGINT, on_sigint)
     progress = _Progress() if scenario.is_learning else None
     try:
-        result = run_scenario(scenario, out, viewer=False if args.no_viewer else None,
-                              progress=progress, should_stop=lambda: interrupted["flag"])
+        result = run_scenario(
+            scenario,
+            out,
+            viewer=False if args.no_viewer else None,
+            progress=progress,
+            should_stop=lambda: interrupted["flag"],
+        )
     finally:
         signal.signal(signal.SIGINT, previous)
     summary = result.summary
@@ -116,6 +123,7 @@ def _cmd_identify(args) -> int:
     source = Path(args.source)
     if not source.is_file():
         from .scenario import resolve_scenario_path
+
         source = resolve_scenario_path(args.source)
     out = Path(args.out) if args.out else Path("results") / f"identify_{source.stem}"
     summary = identify_from_source(source, out, seed=args.seed)
@@ -129,7 +137,9 @@ def _cmd_identify(args) -> int:
 def build_parser() -> argparse.ArgumentParser:
     from . import __version__
 
-    parser = argparse.ArgumentParser(prog="impctl", description="Learning and adaptive impedance control toolkit")
+    parser = argparse.ArgumentParser(
+        prog="impctl", description="Learning and adaptive impedance control toolkit"
+    )
     parser.add_argument("--version", action="version", version=f"impctl {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("run", help="run a scenario and write results")

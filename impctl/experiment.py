@@ -35,7 +35,9 @@ class RunResult:
 
 def trial_metrics(traj: Trajectory, task: dict) -> dict:
     """The runner's standard metrics of one trial (units in the key names)."""
-    out: dict = {"duration_s": float(traj.t[-1] + traj.metadata.get("control_dt_s", 0.0)) if len(traj) else 0.0}
+    out: dict = {
+        "duration_s": float(traj.t[-1] + traj.metadata.get("control_dt_s", 0.0)) if len(traj) else 0.0
+    }
     if len(traj) == 0:
         return out
     if traj.reference_space == "cartesian":
@@ -74,8 +76,14 @@ def _env_scale(exp: Experiment, trial_rng: np.random.Generator) -> float:
 
 
 def _summary(scenario: Scenario, status: str, metrics: dict, trials: list, extra: dict | None = None) -> dict:
-    out = {"status": status, "scenario": scenario.resolved, "metrics": metrics, "trials": trials,
-           "impctl_version": __version__, "seed": scenario.seed}
+    out = {
+        "status": status,
+        "scenario": scenario.resolved,
+        "metrics": metrics,
+        "trials": trials,
+        "impctl_version": __version__,
+        "seed": scenario.seed,
+    }
     if extra:
         out.update(extra)
     return out
@@ -87,9 +95,15 @@ def write_summary(out_dir: Path, summary: dict) -> Path:
     return path
 
 
-def run_scenario(scenario: Scenario, out_dir: Path | None = None, *, viewer: bool | None = None,
-                 plots: bool | None = None, progress: Callable[[int, int, dict], None] | None = None,
-                 should_stop: Callable[[], bool] = lambda: False) -> RunResult:
+def run_scenario(
+    scenario: Scenario,
+    out_dir: Path | None = None,
+    *,
+    viewer: bool | None = None,
+    plots: bool | None = None,
+    progress: Callable[[int, int, dict], None] | None = None,
+    should_stop: Callable[[], bool] = lambda: False,
+) -> RunResult:
     """Build and run ``scenario``; write results to ``out_dir`` when given."""
     exp = build(scenario)
     outputs = scenario.resolved["outputs"]
@@ -104,8 +118,16 @@ def run_scenario(scenario: Scenario, out_dir: Path | None = None, *, viewer: boo
 
     def run_trial(k, rng, trial_rng):
         scale = _env_scale(exp, trial_rng)
-        return exp.simulator.run(exp.controller, exp.reference, exp.q0, exp.v0, duration_s=duration, rng=rng,
-                                 env_stiffness_scale=scale, metadata={**meta, "trial": k, "env_stiffness_scale": scale})
+        return exp.simulator.run(
+            exp.controller,
+            exp.reference,
+            exp.q0,
+            exp.v0,
+            duration_s=duration,
+            rng=rng,
+            env_stiffness_scale=scale,
+            metadata={**meta, "trial": k, "env_stiffness_scale": scale},
+        )
 
     result = RunResult(summary={}, out_dir=out_dir)
     if exp.learner is None:
@@ -135,17 +157,31 @@ def run_scenario(scenario: Scenario, out_dir: Path | None = None, *, viewer: boo
             trials_so_far.append(record)
             on_trial(record)
 
-        lr = run_trials(run_trial, exp.controller, exp.learner, stop, seed=scenario.seed,
-                        trial_metrics=lambda tr: trial_metrics(tr, task), on_trial=on_trial_wrapped,
-                        should_stop=should_stop, keep=lambda k: True)
+        lr = run_trials(
+            run_trial,
+            exp.controller,
+            exp.learner,
+            stop,
+            seed=scenario.seed,
+            trial_metrics=lambda tr: trial_metrics(tr, task),
+            on_trial=on_trial_wrapped,
+            should_stop=should_stop,
+            keep=lambda k: True,
+        )
         trajectories = lr.trajectories
         ks = sorted(trajectories)
         best = lr.best_trial if lr.best_trial is not None else ks[-1]
         chosen = ks if keep_all else sorted({ks[0], best, ks[-1]})
         kept = {k: trajectories[k] for k in chosen}
         result.trajectories = {f"trial_{k:03d}": kept[k] for k in kept}
-        metrics = {"trials_run": len(lr.trials), "best_trial": best, "stop_reason": lr.stop_reason,
-                   "first": lr.trials[0], "last": lr.trials[-1], "learned": exp.learner.result()}
+        metrics = {
+            "trials_run": len(lr.trials),
+            "best_trial": best,
+            "stop_reason": lr.stop_reason,
+            "first": lr.trials[0],
+            "last": lr.trials[-1],
+            "learned": exp.learner.result(),
+        }
         result.summary = _summary(scenario, lr.status, metrics, lr.trials)
     if out_dir is not None:
         result.files.append(write_summary(out_dir, result.summary))
@@ -174,9 +210,13 @@ def _viewer(out_dir: Path, exp: Experiment, result: RunResult) -> list[Path]:
         from .viz.viewer import write_viewer_html
     except ImportError:
         return []
-    path = write_viewer_html(out_dir / "viewer.html", exp.robot, result.trajectories,
-                             environment=exp.scenario.resolved["environment"] | {"point_resolved_m": _env_point(exp)},
-                             title=exp.scenario.name)
+    path = write_viewer_html(
+        out_dir / "viewer.html",
+        exp.robot,
+        result.trajectories,
+        environment=exp.scenario.resolved["environment"] | {"point_resolved_m": _env_point(exp)},
+        title=exp.scenario.name,
+    )
     return [Path(path)]
 
 

@@ -34,15 +34,21 @@ class _ExampleRobot:
 # example-robot-data robots impctl knows by name. The Panda's finger joints are locked
 # (at 0) so that the arm is the 7-DoF redundant manipulator controllers expect.
 EXAMPLE_ROBOTS: dict[str, _ExampleRobot] = {
-    "ur10": _ExampleRobot("ur_description/urdf/ur10_robot.urdf", "tool0",
-                          q_home=(0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0)),
-    "ur5": _ExampleRobot("ur_description/urdf/ur5_robot.urdf", "tool0",
-                         q_home=(0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0)),
-    "ur3": _ExampleRobot("ur_description/urdf/ur3_robot.urdf", "tool0",
-                         q_home=(0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0)),
-    "panda": _ExampleRobot("panda_description/urdf/panda.urdf", "panda_hand_tcp",
-                           locked_joints=("panda_finger_joint1", "panda_finger_joint2"),
-                           q_home=(0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785)),
+    "ur10": _ExampleRobot(
+        "ur_description/urdf/ur10_robot.urdf", "tool0", q_home=(0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0)
+    ),
+    "ur5": _ExampleRobot(
+        "ur_description/urdf/ur5_robot.urdf", "tool0", q_home=(0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0)
+    ),
+    "ur3": _ExampleRobot(
+        "ur_description/urdf/ur3_robot.urdf", "tool0", q_home=(0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0)
+    ),
+    "panda": _ExampleRobot(
+        "panda_description/urdf/panda.urdf",
+        "panda_hand_tcp",
+        locked_joints=("panda_finger_joint1", "panda_finger_joint2"),
+        q_home=(0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785),
+    ),
 }
 
 
@@ -160,10 +166,12 @@ class RobotModel:
         params = np.asarray(params, dtype=float)
         nb = self.model.njoints - 1
         if params.shape != (10 * nb,):
-            raise ModelError(f"expected {10 * nb} inertial parameters (10 per body), got shape {params.shape}")
+            raise ModelError(
+                f"expected {10 * nb} inertial parameters (10 per body), got shape {params.shape}"
+            )
         m = pin.Model(self.model)
         for i in range(nb):
-            m.inertias[i + 1] = pin.Inertia.FromDynamicParameters(params[10 * i: 10 * i + 10])
+            m.inertias[i + 1] = pin.Inertia.FromDynamicParameters(params[10 * i : 10 * i + 10])
         return self._replace(m, name)
 
     # --- perturbed copies ----------------------------------------------------------------------
@@ -234,6 +242,26 @@ class RobotModel:
         m.gravity = pin.Motion(g, np.zeros(3))
         return self._replace(m, None)
 
+    def with_armature(self, armature_kgm2, name: str | None = None) -> RobotModel:
+        """A copy with reflected rotor inertia per joint (``pin.Model.armature``, kg·m²).
+
+        Pinocchio's rnea, crba and aba add it to the mass matrix diagonal (M(q) + diag(armature)).
+        A scalar gives every joint the same value.
+        """
+        arr = np.asarray(armature_kgm2, dtype=float)
+        if arr.shape not in ((), (self.nv,)) or not np.all(np.isfinite(arr)) or np.any(arr < 0):
+            raise ModelError(
+                f"armature: expected one or {self.nv} finite values >= 0 kg·m², got {arr.tolist()}"
+            )
+        m = pin.Model(self.model)
+        m.armature = np.broadcast_to(arr, (self.nv,)).copy()
+        return self._replace(m, name)
+
+    @property
+    def armature(self) -> np.ndarray:
+        """Reflected rotor inertia per joint (kg·m²), shape (nv,)."""
+        return np.array(self.model.armature)
+
     def _replace(self, model: pin.Model, name: str | None) -> RobotModel:
         return RobotModel(
             name=name or self.name,
@@ -266,11 +294,14 @@ def available_robots() -> dict[str, str]:
     return out
 
 
-def load_robot(name_or_path: str, *, tool_frame: str | None = None, gravity_mps2=None) -> RobotModel:
+def load_robot(
+    name_or_path: str, *, tool_frame: str | None = None, gravity_mps2=None, armature_kgm2=None
+) -> RobotModel:
     """Load a robot by example-robot-data name, bundled name, or URDF path.
 
     ``tool_frame`` overrides the default end-effector frame; ``gravity_mps2`` (shape (3,))
-    overrides Pinocchio's default (0, 0, −9.81) m/s².
+    overrides Pinocchio's default (0, 0, −9.81) m/s²; ``armature_kgm2`` adds reflected rotor
+    inertia per joint (kg·m², scalar or (nv,)).
     """
     locked: tuple[str, ...] = ()
     q_home = None
@@ -321,4 +352,6 @@ def load_robot(name_or_path: str, *, tool_frame: str | None = None, gravity_mps2
         object.__setattr__(robot, "tool_frame", tool_frame)
     if gravity_mps2 is not None:
         robot = robot.with_gravity(gravity_mps2)
+    if armature_kgm2 is not None:
+        robot = robot.with_armature(armature_kgm2)
     return robot

@@ -26,7 +26,9 @@ def register(kind: str, name: str):
     def deco(cls):
         existing = _TABLES[kind].get(name)
         if existing is not None and existing is not cls:
-            raise ImpctlError(f"{kind} {name!r} is registered twice: {existing.__qualname__} and {cls.__qualname__}")
+            raise ImpctlError(
+                f"{kind} {name!r} is registered twice: {existing.__qualname__} and {cls.__qualname__}"
+            )
         _TABLES[kind][name] = cls
         cls.registered_name = name
         return cls

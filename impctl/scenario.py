@@ -41,37 +41,97 @@ _MISSING = object()
 # Section schemas: key -> default (``_MISSING`` = required). Nested dict sections are
 # validated by their own schema below.
 TOP_KEYS = {
-    "name": _MISSING, "description": "", "seed": 0, "robot": _MISSING, "plant": {}, "environment": {},
-    "reference": _MISSING, "controller": _MISSING, "learner": None, "simulation": _MISSING,
-    "outputs": {}, "task": {},
+    "name": _MISSING,
+    "description": "",
+    "seed": 0,
+    "robot": _MISSING,
+    "plant": {},
+    "environment": {},
+    "reference": _MISSING,
+    "controller": _MISSING,
+    "learner": None,
+    "simulation": _MISSING,
+    "outputs": {},
+    "task": {},
 }
-ROBOT_KEYS = {"name": None, "urdf": None, "tool_frame": None, "gravity_mps2": [0.0, 0.0, -9.81],
-              "q0": "home", "v0": None}
+ROBOT_KEYS = {
+    "name": None,
+    "urdf": None,
+    "tool_frame": None,
+    "gravity_mps2": [0.0, 0.0, -9.81],
+    "armature_kgm2": None,
+    "q0": "home",
+    "v0": None,
+}
 PLANT_KEYS = {"perturbation": {}, "payload": None, "friction": None, "torque_limits": "urdf", "sensors": {}}
 PERTURBATION_KEYS = {"mass_scale": 1.0, "mass_offset_kg": 0.0, "com_offset_m": 0.0, "inertia_scale": 1.0}
-PAYLOAD_KEYS = {"frame": _MISSING, "mass_kg": _MISSING, "com_m": [0.0, 0.0, 0.0],
-                "inertia_kgm2": [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]}
-SENSOR_KEYS = {"joint_position_noise_rad": 0.0, "joint_velocity_noise_radps": 0.0, "force_noise_n": 0.0,
-               "force_noise": "gaussian", "force_cutoff_hz": None}
+PAYLOAD_KEYS = {
+    "frame": _MISSING,
+    "mass_kg": _MISSING,
+    "com_m": [0.0, 0.0, 0.0],
+    "inertia_kgm2": [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]],
+}
+SENSOR_KEYS = {
+    "joint_position_noise_rad": 0.0,
+    "joint_velocity_noise_radps": 0.0,
+    "force_noise_n": 0.0,
+    "force_noise": "gaussian",
+    "force_cutoff_hz": None,
+}
 ENV_KINDS = ("free", "plane", "moving_plane")
 ENV_KEYS = {
     "free": {"kind": "free"},
-    "plane": {"kind": "plane", "stiffness_npm": _MISSING, "damping_nspm": 0.0, "point_m": None,
-              "point_offset_m": None, "normal": _MISSING, "per_trial_stiffness_scale": [1.0, 1.0]},
-    "moving_plane": {"kind": "moving_plane", "mass_kg": _MISSING, "stiffness_npm": _MISSING,
-                     "damping_nspm": _MISSING, "contact_stiffness_npm": 1e5, "contact_damping_nspm": 50.0,
-                     "point_m": None, "point_offset_m": None, "normal": _MISSING,
-                     "per_trial_stiffness_scale": [1.0, 1.0]},
+    "plane": {
+        "kind": "plane",
+        "stiffness_npm": _MISSING,
+        "damping_nspm": 0.0,
+        "point_m": None,
+        "point_offset_m": None,
+        "normal": _MISSING,
+        "per_trial_stiffness_scale": [1.0, 1.0],
+    },
+    "moving_plane": {
+        "kind": "moving_plane",
+        "mass_kg": _MISSING,
+        "stiffness_npm": _MISSING,
+        "damping_nspm": _MISSING,
+        "contact_stiffness_npm": 1e5,
+        "contact_damping_nspm": 50.0,
+        "point_m": None,
+        "point_offset_m": None,
+        "normal": _MISSING,
+        "per_trial_stiffness_scale": [1.0, 1.0],
+    },
 }
-CONTROLLER_KEYS = {"type": _MISSING, "model": "nominal", "model_perturbation": {}, "friction": None,
-                   "params": {}}
-LEARNER_KEYS = {"type": _MISSING, "trials": _MISSING, "params": {}, "stop": {}, "keep_trials": "first_best_last"}
+CONTROLLER_KEYS = {
+    "type": _MISSING,
+    "model": "nominal",
+    "model_perturbation": {},
+    "friction": None,
+    "params": {},
+}
+LEARNER_KEYS = {
+    "type": _MISSING,
+    "trials": _MISSING,
+    "params": {},
+    "stop": {},
+    "keep_trials": "first_best_last",
+}
 STOP_KEYS = {"metric": None, "tolerance": None, "patience": None}
-SIM_KEYS = {"duration_s": _MISSING, "physics_dt_s": 0.001, "control_dt_s": 0.001,
-            "integrator": "semi_implicit_euler", "velocity_bound_radps": 100.0}
+SIM_KEYS = {
+    "duration_s": _MISSING,
+    "physics_dt_s": 0.001,
+    "control_dt_s": 0.001,
+    "integrator": "semi_implicit_euler",
+    "velocity_bound_radps": 100.0,
+}
 OUTPUT_KEYS = {"plots": True, "viewer": True, "trajectory": True}
-TASK_KEYS = {"force_target_n": None, "force_axis": [0.0, 0.0, 1.0], "contact_threshold_n": 0.5,
-             "settling_band": 0.05}
+TASK_KEYS = {
+    "force_target_n": None,
+    "force_axis": [0.0, 0.0, 1.0],
+    "contact_threshold_n": 0.5,
+    "settling_band": 0.05,
+}
 
 
 class _Checker:
@@ -152,7 +212,11 @@ def _describe(value) -> str:
     if isinstance(value, dict):
         return "a mapping"
     if isinstance(value, (list, tuple)):
-        return f"a list of {len(value)} items {list(value)!r}" if len(value) <= 8 else f"a list of {len(value)} items"
+        return (
+            f"a list of {len(value)} items {list(value)!r}"
+            if len(value) <= 8
+            else f"a list of {len(value)} items"
+        )
     if value is None:
         return "null"
     return f"{type(value).__name__} {value!r}"
@@ -177,7 +241,8 @@ def apply_override(raw: dict, assignment: str, file: str) -> None:
             node[part] = {}
         if not isinstance(node[part], dict):
             raise ScenarioError(
-                f"--set {key}: {'.'.join(parts[: i + 1])} is not a mapping, cannot set a key inside it", file=file
+                f"--set {key}: {'.'.join(parts[: i + 1])} is not a mapping, cannot set a key inside it",
+                file=file,
             )
         node = node[part]
     node[parts[-1]] = value
@@ -272,22 +337,33 @@ def validate(raw: dict, *, file: str, base_dir: Path) -> Scenario:
     except ImpctlError as exc:
         c.fail("simulation.control_dt_s", str(exc))
     if sim["duration_s"] < sim["control_dt_s"]:
-        c.fail("simulation.duration_s", f"must be at least one control step ({sim['control_dt_s']} s), got {sim['duration_s']}")
+        c.fail(
+            "simulation.duration_s",
+            f"must be at least one control step ({sim['control_dt_s']} s), got {sim['duration_s']}",
+        )
     top["simulation"] = sim
 
     ref = top["reference"]
     if not isinstance(ref, dict) or "kind" not in ref:
-        c.fail("reference", "expected a mapping with a 'kind' key (quintic, cycloidal, sum_of_cosines, waypoints, constant)")
+        c.fail(
+            "reference",
+            "expected a mapping with a 'kind' key (quintic, cycloidal, sum_of_cosines, waypoints, constant)",
+        )
     top["reference"] = dict(ref)
 
     ctrl = c.section(top["controller"], "controller", CONTROLLER_KEYS)
     c.string(ctrl["type"], "controller.type")
     if ctrl["type"] not in registry.names("controller"):
-        c.fail("controller.type", f"unknown controller {ctrl['type']!r}; accepted: {', '.join(registry.names('controller'))}")
+        c.fail(
+            "controller.type",
+            f"unknown controller {ctrl['type']!r}; accepted: {', '.join(registry.names('controller'))}",
+        )
     model_src = c.string(ctrl["model"], "controller.model")
     if model_src not in ("nominal", "perturbed", "none") and not model_src.startswith("identified:"):
         c.fail("controller.model", f"got {model_src!r}; accepted: nominal, perturbed, identified:PATH, none")
-    ctrl["model_perturbation"] = _validate_perturbation(c, ctrl["model_perturbation"], "controller.model_perturbation", nb)
+    ctrl["model_perturbation"] = _validate_perturbation(
+        c, ctrl["model_perturbation"], "controller.model_perturbation", nb
+    )
     if ctrl["friction"] is not None:
         ctrl["friction"] = _validate_friction(c, ctrl["friction"], "controller.friction", nv)
     if not isinstance(ctrl["params"], dict):
@@ -299,14 +375,18 @@ def validate(raw: dict, *, file: str, base_dir: Path) -> Scenario:
         lrn = c.section(top["learner"], "learner", LEARNER_KEYS)
         c.string(lrn["type"], "learner.type")
         if lrn["type"] not in registry.names("learner"):
-            c.fail("learner.type", f"unknown learner {lrn['type']!r}; accepted: {', '.join(registry.names('learner'))}")
+            c.fail(
+                "learner.type",
+                f"unknown learner {lrn['type']!r}; accepted: {', '.join(registry.names('learner'))}",
+            )
         lrn["trials"] = c.number(lrn["trials"], "learner.trials", integer=True, positive=True)
         stop = c.section(lrn["stop"], "learner.stop", STOP_KEYS)
         if stop["metric"] is not None:
             c.string(stop["metric"], "learner.stop.metric")
         stop["tolerance"] = c.number(stop["tolerance"], "learner.stop.tolerance", allow_none=True)
-        stop["patience"] = c.number(stop["patience"], "learner.stop.patience", integer=True, positive=True,
-                                    allow_none=True)
+        stop["patience"] = c.number(
+            stop["patience"], "learner.stop.patience", integer=True, positive=True, allow_none=True
+        )
         if (stop["tolerance"] is not None or stop["patience"] is not None) and stop["metric"] is None:
             c.fail("learner.stop.metric", "a tolerance or patience needs the metric it applies to")
         lrn["stop"] = stop
@@ -325,7 +405,9 @@ def validate(raw: dict, *, file: str, base_dir: Path) -> Scenario:
     task["force_axis"] = c.vector(task["force_axis"], "task.force_axis", 3)
     if not np.linalg.norm(task["force_axis"]) > 0:
         c.fail("task.force_axis", "must be a non-zero vector")
-    task["contact_threshold_n"] = c.number(task["contact_threshold_n"], "task.contact_threshold_n", nonneg=True)
+    task["contact_threshold_n"] = c.number(
+        task["contact_threshold_n"], "task.contact_threshold_n", nonneg=True
+    )
     task["settling_band"] = c.number(task["settling_band"], "task.settling_band", positive=True)
     top["task"] = task
 
@@ -356,6 +438,15 @@ def _load_robot(c: _Checker, cfg: dict, base_dir: Path) -> RobotModel:
         robot = load_robot(source, gravity_mps2=gravity)
     except ModelError as exc:
         c.fail(where, str(exc))
+    if cfg["armature_kgm2"] is not None:
+        # reflected rotor inertia: part of the robot, so the nominal model and the plant share it
+        cfg["armature_kgm2"] = c.vector(
+            cfg["armature_kgm2"], "robot.armature_kgm2", robot.nv, allow_scalar=True
+        )
+        try:
+            robot = robot.with_armature(cfg["armature_kgm2"])
+        except ModelError as exc:
+            c.fail("robot.armature_kgm2", str(exc))
     if cfg["tool_frame"] is not None:
         try:
             robot.frame_id(cfg["tool_frame"])
@@ -422,8 +513,9 @@ def _validate_plant(c: _Checker, value, robot: RobotModel, nb: int) -> dict:
     for key in ("joint_position_noise_rad", "joint_velocity_noise_radps", "force_noise_n"):
         s[key] = c.number(s[key], f"plant.sensors.{key}", nonneg=True)
     c.string(s["force_noise"], "plant.sensors.force_noise", ("gaussian", "uniform"))
-    s["force_cutoff_hz"] = c.number(s["force_cutoff_hz"], "plant.sensors.force_cutoff_hz", positive=True,
-                                    allow_none=True)
+    s["force_cutoff_hz"] = c.number(
+        s["force_cutoff_hz"], "plant.sensors.force_cutoff_hz", positive=True, allow_none=True
+    )
     p["sensors"] = s
     return p
 
@@ -447,13 +539,19 @@ def _validate_environment(c: _Checker, value) -> dict:
         if not np.linalg.norm(env["normal"]) > 0:
             c.fail("environment.normal", "must be a non-zero vector")
         if (env["point_m"] is None) == (env["point_offset_m"] is None):
-            c.fail("environment", "give exactly one of point_m (world, m) or point_offset_m (from the initial tool position, m)")
+            c.fail(
+                "environment",
+                "give exactly one of point_m (world, m) or point_offset_m (from the initial tool position, m)",
+            )
         for key in ("point_m", "point_offset_m"):
             if env[key] is not None:
                 env[key] = c.vector(env[key], f"environment.{key}", 3)
         scale = c.vector(env["per_trial_stiffness_scale"], "environment.per_trial_stiffness_scale", 2)
         if not 0 < scale[0] <= scale[1]:
-            c.fail("environment.per_trial_stiffness_scale", f"expected [low, high] with 0 < low <= high, got {scale}")
+            c.fail(
+                "environment.per_trial_stiffness_scale",
+                f"expected [low, high] with 0 < low <= high, got {scale}",
+            )
         env["per_trial_stiffness_scale"] = scale
     return env
 
@@ -461,11 +559,15 @@ def _validate_environment(c: _Checker, value) -> dict:
 def _check_params(c: _Checker, cls, params: dict, path: str) -> None:
     """Keys of ``params`` against the constructor keywords of ``cls`` (after ``context``)."""
     sig = inspect.signature(cls.__init__)
-    accepted = [n for n, p in list(sig.parameters.items())[2:]
-                if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)]
+    accepted = [
+        n for n, p in list(sig.parameters.items())[2:] if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)
+    ]
     unknown = sorted(set(params) - set(accepted))
     if unknown:
-        c.fail(f"{path}.{unknown[0]}", f"unknown parameter of {cls.registered_name!r}; accepted: {', '.join(accepted)}")
+        c.fail(
+            f"{path}.{unknown[0]}",
+            f"unknown parameter of {cls.registered_name!r}; accepted: {', '.join(accepted)}",
+        )
     for name in accepted:
         p = sig.parameters[name]
         if p.default is inspect.Parameter.empty and name not in params:
@@ -478,8 +580,8 @@ class Experiment:
     """Everything built from a scenario, ready to run."""
 
     scenario: Scenario
-    robot: RobotModel            # the nominal model (as loaded)
-    plant_robot: RobotModel      # the plant's true model
+    robot: RobotModel  # the nominal model (as loaded)
+    plant_robot: RobotModel  # the plant's true model
     controller_model: RobotModel | None
     simulator: Simulator
     reference: Any
@@ -494,8 +596,13 @@ class Experiment:
 def _perturb(robot: RobotModel, p: dict, name: str) -> RobotModel:
     com = p["com_offset_m"]
     com = np.asarray(com, dtype=float)
-    return robot.perturbed(mass_scale=np.asarray(p["mass_scale"]), mass_offset_kg=np.asarray(p["mass_offset_kg"]),
-                           com_offset_m=com, inertia_scale=np.asarray(p["inertia_scale"]), name=name)
+    return robot.perturbed(
+        mass_scale=np.asarray(p["mass_scale"]),
+        mass_offset_kg=np.asarray(p["mass_offset_kg"]),
+        com_offset_m=com,
+        inertia_scale=np.asarray(p["inertia_scale"]),
+        name=name,
+    )
 
 
 def build(scenario: Scenario, *, _robot: RobotModel | None = None) -> Experiment:
@@ -509,6 +616,7 @@ def build(scenario: Scenario, *, _robot: RobotModel | None = None) -> Experiment
     v0 = None if r["robot"]["v0"] is None else np.asarray(r["robot"]["v0"], dtype=float)
     try:
         from .dynamics import RobotDynamics
+
         tool0 = RobotDynamics(robot).frame_placement(q0, robot.tool_frame).translation_m
     except ImpctlError as exc:
         c.fail("robot.q0", str(exc))
@@ -519,8 +627,11 @@ def build(scenario: Scenario, *, _robot: RobotModel | None = None) -> Experiment
         plant_robot = _perturb(robot, pl["perturbation"], f"{robot.name} (plant)")
         if pl["payload"] is not None:
             pay = pl["payload"]
-            plant_robot = plant_robot.with_payload(Payload(pay["frame"], pay["mass_kg"], tuple(pay["com_m"]),
-                                                           tuple(map(tuple, pay["inertia_kgm2"]))))
+            plant_robot = plant_robot.with_payload(
+                Payload(
+                    pay["frame"], pay["mass_kg"], tuple(pay["com_m"]), tuple(map(tuple, pay["inertia_kgm2"]))
+                )
+            )
     except ModelError as exc:
         c.fail("plant.perturbation", str(exc))
     friction = None
@@ -541,10 +652,17 @@ def build(scenario: Scenario, *, _robot: RobotModel | None = None) -> Experiment
     sim_cfg = r["simulation"]
     s = pl["sensors"]
     simulator = Simulator(
-        plant, env, physics_dt_s=sim_cfg["physics_dt_s"], control_dt_s=sim_cfg["control_dt_s"],
+        plant,
+        env,
+        physics_dt_s=sim_cfg["physics_dt_s"],
+        control_dt_s=sim_cfg["control_dt_s"],
         integrator=sim_cfg["integrator"],
-        joint_sensor=JointStateSensor(robot.nq, robot.nv, s["joint_position_noise_rad"], s["joint_velocity_noise_radps"]),
-        force_sensor=ForceTorqueSensor(s["force_noise_n"], s["force_noise"], s["force_cutoff_hz"], sim_cfg["control_dt_s"]),
+        joint_sensor=JointStateSensor(
+            robot.nq, robot.nv, s["joint_position_noise_rad"], s["joint_velocity_noise_radps"]
+        ),
+        force_sensor=ForceTorqueSensor(
+            s["force_noise_n"], s["force_noise"], s["force_cutoff_hz"], sim_cfg["control_dt_s"]
+        ),
         velocity_bound_radps=sim_cfg["velocity_bound_radps"],
     )
 
@@ -563,19 +681,33 @@ def build(scenario: Scenario, *, _robot: RobotModel | None = None) -> Experiment
     elif src == "none":
         ctrl_model = None
     else:
-        ctrl_model, ctrl_friction = _load_identified(c, src[len("identified:"):], robot, scenario.base_dir)
+        ctrl_model, ctrl_friction = _load_identified(c, src[len("identified:") :], robot, scenario.base_dir)
     if ctrl_model is None and cls.requires_model:
         c.fail("controller.model", f"controller {ctrl['type']!r} needs a model; got 'none'")
     if ctrl["friction"] is not None:
         cfg = ctrl["friction"]
-        ctrl_friction = friction_from_config(cfg["kind"], robot.nv, {k: v for k, v in cfg.items() if k != "kind"})
+        ctrl_friction = friction_from_config(
+            cfg["kind"], robot.nv, {k: v for k, v in cfg.items() if k != "kind"}
+        )
     if reference.space != cls.reference_space:
-        c.fail("reference.space", f"controller {ctrl['type']!r} expects a {cls.reference_space} reference, got {reference.space}")
+        c.fail(
+            "reference.space",
+            f"controller {ctrl['type']!r} expects a {cls.reference_space} reference, got {reference.space}",
+        )
     n_steps = int(round(sim_cfg["duration_s"] / sim_cfg["control_dt_s"]))
     context = ControllerContext(
-        model=ctrl_model, friction=ctrl_friction, control_dt_s=sim_cfg["control_dt_s"], tool_frame=robot.tool_frame,
-        reference=reference, duration_s=sim_cfg["duration_s"], n_steps=n_steps, nq=robot.nq, nv=robot.nv, q0=q0,
-        kinematics=robot, rng=np.random.default_rng([scenario.seed, 0xC7A1]),
+        model=ctrl_model,
+        friction=ctrl_friction,
+        control_dt_s=sim_cfg["control_dt_s"],
+        tool_frame=robot.tool_frame,
+        reference=reference,
+        duration_s=sim_cfg["duration_s"],
+        n_steps=n_steps,
+        nq=robot.nq,
+        nv=robot.nv,
+        q0=q0,
+        kinematics=robot,
+        rng=np.random.default_rng([scenario.seed, 0xC7A1]),
     )
     controller = _construct(c, cls, context, ctrl["params"], "controller.params")
 
@@ -584,14 +716,32 @@ def build(scenario: Scenario, *, _robot: RobotModel | None = None) -> Experiment
         lrn = r["learner"]
         lcls = registry.lookup("learner", lrn["type"])
         lctx = LearnerContext(
-            model=ctrl_model, control_dt_s=sim_cfg["control_dt_s"], n_steps=n_steps, nq=robot.nq, nv=robot.nv,
-            reference=reference, tool_frame=robot.tool_frame, duration_s=sim_cfg["duration_s"],
+            model=ctrl_model,
+            control_dt_s=sim_cfg["control_dt_s"],
+            n_steps=n_steps,
+            nq=robot.nq,
+            nv=robot.nv,
+            reference=reference,
+            tool_frame=robot.tool_frame,
+            duration_s=sim_cfg["duration_s"],
             rng=np.random.default_rng([scenario.seed, 0xC0FFEE]),
         )
         learner = _construct(c, lcls, lctx, lrn["params"], "learner.params")
     scale = tuple(env_cfg.get("per_trial_stiffness_scale", [1.0, 1.0]))
-    return Experiment(scenario, robot, plant_robot, ctrl_model, simulator, reference, controller, learner,
-                      q0, v0, tool0, scale)
+    return Experiment(
+        scenario,
+        robot,
+        plant_robot,
+        ctrl_model,
+        simulator,
+        reference,
+        controller,
+        learner,
+        q0,
+        v0,
+        tool0,
+        scale,
+    )
 
 
 def _construct(c: _Checker, cls, context, params: dict, path: str):
@@ -610,11 +760,22 @@ def _build_environment(env: dict, tool0: np.ndarray):
     kind = env["kind"]
     if kind == "free":
         return FreeSpace()
-    point = np.asarray(env["point_m"]) if env["point_m"] is not None else tool0 + np.asarray(env["point_offset_m"])
+    point = (
+        np.asarray(env["point_m"])
+        if env["point_m"] is not None
+        else tool0 + np.asarray(env["point_offset_m"])
+    )
     if kind == "plane":
         return SpringDamperPlane(env["stiffness_npm"], env["damping_nspm"], point, env["normal"])
-    return MassSpringDamperPlane(env["mass_kg"], env["stiffness_npm"], env["damping_nspm"], point, env["normal"],
-                                 env["contact_stiffness_npm"], env["contact_damping_nspm"])
+    return MassSpringDamperPlane(
+        env["mass_kg"],
+        env["stiffness_npm"],
+        env["damping_nspm"],
+        point,
+        env["normal"],
+        env["contact_stiffness_npm"],
+        env["contact_damping_nspm"],
+    )
 
 
 def _resolve_current(value, current: np.ndarray):
@@ -661,5 +822,9 @@ def _load_identified(c: _Checker, path_text: str, robot: RobotModel, base_dir: P
 def make_stop_rule(scenario: Scenario) -> StopRule:
     lrn = scenario.resolved["learner"]
     stop = lrn["stop"]
-    return StopRule(max_trials=lrn["trials"], metric=stop["metric"], tolerance=stop["tolerance"],
-                    patience=stop["patience"])
+    return StopRule(
+        max_trials=lrn["trials"],
+        metric=stop["metric"],
+        tolerance=stop["tolerance"],
+        patience=stop["patience"],
+    )

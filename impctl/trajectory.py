@@ -20,8 +20,18 @@ from pathlib import Path
 import numpy as np
 
 ARRAY_FIELDS = (
-    "t", "q", "v", "tau", "tool_position", "tool_rotation", "desired_position", "desired_velocity",
-    "desired_acceleration", "wrench_measured", "wrench_true", "env_state",
+    "t",
+    "q",
+    "v",
+    "tau",
+    "tool_position",
+    "tool_rotation",
+    "desired_position",
+    "desired_velocity",
+    "desired_acceleration",
+    "wrench_measured",
+    "wrench_true",
+    "env_state",
 )
 
 
@@ -56,7 +66,9 @@ class Trajectory:
         for key, value in self.info.items():
             out[f"{prefix}info/{key}"] = value
         out[prefix + "meta"] = np.array(
-            json.dumps({"status": self.status, "message": self.message, **self.metadata}, default=_json_default)
+            json.dumps(
+                {"status": self.status, "message": self.message, **self.metadata}, default=_json_default
+            )
         )
         return out
 
@@ -64,7 +76,7 @@ class Trajectory:
     def from_arrays(cls, arrays, prefix: str = "") -> Trajectory:
         meta = json.loads(str(arrays[prefix + "meta"]))
         info = {
-            key[len(prefix) + 5:]: np.asarray(arrays[key])
+            key[len(prefix) + 5 :]: np.asarray(arrays[key])
             for key in arrays
             if key.startswith(prefix + "info/")
         }
@@ -72,7 +84,10 @@ class Trajectory:
         message = meta.pop("message", "")
         return cls(
             **{name: np.asarray(arrays[prefix + name]) for name in ARRAY_FIELDS},
-            info=info, status=status, message=message, metadata=meta,
+            info=info,
+            status=status,
+            message=message,
+            metadata=meta,
         )
 
 

@@ -26,8 +26,9 @@ def test_p_type_ilc_error_decreases_over_trials():
 
 
 def test_ilc_trials_restart_from_same_state():
-    result = run_scenario(load_scenario(ILC, ["learner.trials=3", "learner.keep_trials=all"]), None,
-                          viewer=False, plots=False)
+    result = run_scenario(
+        load_scenario(ILC, ["learner.trials=3", "learner.keep_trials=all"]), None, viewer=False, plots=False
+    )
     trajs = list(result.trajectories.values())
     assert len(trajs) == 3
     for tr in trajs[1:]:
@@ -57,27 +58,56 @@ def _fake_trial(status_for=lambda k: "ok"):
     def run(k, rng, trial_rng):
         n = 3
         z = np.zeros((n, 2))
-        return Trajectory(t=np.arange(n) * 1e-3, q=z, v=z, tau=z, desired_position=z, desired_velocity=z,
-                          desired_acceleration=z, wrench_measured=np.zeros((n, 6)), wrench_true=np.zeros((n, 6)),
-                          tool_position=np.zeros((n, 3)), tool_rotation=np.zeros((n, 3, 3)),
-                          env_state=np.zeros((n, 0)), status=status_for(k),
-                          metadata={"noise": float(rng.normal()), "variation": float(trial_rng.normal())})
+        return Trajectory(
+            t=np.arange(n) * 1e-3,
+            q=z,
+            v=z,
+            tau=z,
+            desired_position=z,
+            desired_velocity=z,
+            desired_acceleration=z,
+            wrench_measured=np.zeros((n, 6)),
+            wrench_true=np.zeros((n, 6)),
+            tool_position=np.zeros((n, 3)),
+            tool_rotation=np.zeros((n, 3, 3)),
+            env_state=np.zeros((n, 0)),
+            status=status_for(k),
+            metadata={"noise": float(rng.normal()), "variation": float(trial_rng.normal())},
+        )
+
     return run
 
 
 def test_stopping_rules_and_divergence_reporting():
     learner = _FakeLearner()
-    res: LearningResult = run_trials(_fake_trial(lambda k: "diverged" if k == 2 else "ok"), None, learner,
-                                     StopRule(max_trials=20, metric="score", patience=3), seed=0,
-                                     trial_metrics=lambda tr: {})
+    res: LearningResult = run_trials(
+        _fake_trial(lambda k: "diverged" if k == 2 else "ok"),
+        None,
+        learner,
+        StopRule(max_trials=20, metric="score", patience=3),
+        seed=0,
+        trial_metrics=lambda tr: {},
+    )
     assert (2, "diverged") in learner.seen  # reported to the learner, not raised
     assert res.best_trial == 3 and len(res.trials) == 6
     assert "no improvement of score for 3 trials" in res.stop_reason
-    res = run_trials(_fake_trial(), None, _FakeLearner(), StopRule(max_trials=20, metric="score", tolerance=4.0),
-                     seed=0, trial_metrics=lambda tr: {})
+    res = run_trials(
+        _fake_trial(),
+        None,
+        _FakeLearner(),
+        StopRule(max_trials=20, metric="score", tolerance=4.0),
+        seed=0,
+        trial_metrics=lambda tr: {},
+    )
     assert len(res.trials) == 3 and "<= tolerance 4" in res.stop_reason
-    res = run_trials(_fake_trial(), None, _FakeLearner(stop_at=2), StopRule(max_trials=20), seed=0,
-                     trial_metrics=lambda tr: {})
+    res = run_trials(
+        _fake_trial(),
+        None,
+        _FakeLearner(stop_at=2),
+        StopRule(max_trials=20),
+        seed=0,
+        trial_metrics=lambda tr: {},
+    )
     assert len(res.trials) == 2 and res.stop_reason == "exit strategy met"
     flag = {"n": 0}
 
@@ -85,14 +115,22 @@ def test_stopping_rules_and_divergence_reporting():
         flag["n"] += 1
         return flag["n"] >= 2
 
-    res = run_trials(_fake_trial(), None, _FakeLearner(), StopRule(max_trials=20), seed=0,
-                     trial_metrics=lambda tr: {}, should_stop=interrupted)
+    res = run_trials(
+        _fake_trial(),
+        None,
+        _FakeLearner(),
+        StopRule(max_trials=20),
+        seed=0,
+        trial_metrics=lambda tr: {},
+        should_stop=interrupted,
+    )
     assert res.status == "stopped" and len(res.trials) == 2
 
 
 def test_same_rng_state_every_trial_and_distinct_variations():
-    res = run_trials(_fake_trial(), None, _FakeLearner(), StopRule(max_trials=3), seed=5,
-                     trial_metrics=lambda tr: {})
+    res = run_trials(
+        _fake_trial(), None, _FakeLearner(), StopRule(max_trials=3), seed=5, trial_metrics=lambda tr: {}
+    )
     noises = [res.trajectories[k].metadata["noise"] for k in (1, 2, 3)]
     variations = [res.trajectories[k].metadata["variation"] for k in (1, 2, 3)]
     assert noises[0] == noises[1] == noises[2]

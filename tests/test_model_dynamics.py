@@ -54,7 +54,9 @@ def test_load_from_urdf_path():
 
 
 def test_unknown_robot_and_frame_errors():
-    with pytest.raises(ModelError, match=r"unknown robot 'nosuch': not a known name and not an existing \.urdf file"):
+    with pytest.raises(
+        ModelError, match=r"unknown robot 'nosuch': not a known name and not an existing \.urdf file"
+    ):
         load_robot("nosuch")
     with pytest.raises(ModelError, match=r"robot 'ur10' has no frame 'hand'; valid frames: universe, "):
         load_robot("ur10", tool_frame="hand")
@@ -71,8 +73,10 @@ def test_mass_matrix_spd_and_coriolis_skew(robot):
         assert np.linalg.eigvalsh(M).min() > 0
         # Ṁ by central finite differences along q̇ = v
         h = 1e-6
-        Mdot = (dyn.mass_matrix(pin.integrate(robot.model, q, v * h))
-                - dyn.mass_matrix(pin.integrate(robot.model, q, -v * h))) / (2 * h)
+        Mdot = (
+            dyn.mass_matrix(pin.integrate(robot.model, q, v * h))
+            - dyn.mass_matrix(pin.integrate(robot.model, q, -v * h))
+        ) / (2 * h)
         S = Mdot - 2 * dyn.coriolis(q, v)
         np.testing.assert_allclose(S, -S.T, atol=1e-6 * max(1.0, np.abs(Mdot).max()))
         # C q̇ + g = bias
@@ -85,7 +89,9 @@ def test_regressor_times_parameters_equals_rnea(robot):
     pi = robot.inertial_parameters()
     for _ in range(3):
         q, v, a = random_q(robot, rng), rng.normal(size=robot.nv), rng.normal(size=robot.nv)
-        np.testing.assert_allclose(dyn.torque_regressor(q, v, a) @ pi, dyn.inverse_dynamics(q, v, a), atol=1e-9)
+        np.testing.assert_allclose(
+            dyn.torque_regressor(q, v, a) @ pi, dyn.inverse_dynamics(q, v, a), atol=1e-9
+        )
 
 
 def test_jacobian_matches_finite_differences_and_jdot_v(robot):
@@ -100,8 +106,10 @@ def test_jacobian_matches_finite_differences_and_jdot_v(robot):
     np.testing.assert_allclose(J[:3] @ v, (p_plus - p_minus) / (2 * h), atol=1e-6)
     np.testing.assert_allclose(J @ v, dyn.frame_velocity(q, v, frame), atol=1e-10)
     # J̇ v = d/dt (J v) at constant v: finite differences of the Jacobian along v
-    Jdot = (dyn.frame_jacobian(pin.integrate(robot.model, q, v * h), frame)
-            - dyn.frame_jacobian(pin.integrate(robot.model, q, -v * h), frame)) / (2 * h)
+    Jdot = (
+        dyn.frame_jacobian(pin.integrate(robot.model, q, v * h), frame)
+        - dyn.frame_jacobian(pin.integrate(robot.model, q, -v * h), frame)
+    ) / (2 * h)
     expected = Jdot @ v
     # classical acceleration = J̇v + (ω × v_lin) correction is zero for LOCAL_WORLD_ALIGNED linear part
     np.testing.assert_allclose(dyn.jdot_v(q, v, frame), expected, atol=1e-5)
@@ -131,7 +139,9 @@ def test_perturbed_copy_and_payload_leave_nominal_untouched():
     assert np.linalg.norm(extra) > 1.0
     with pytest.raises(ModelError, match="masses must stay positive"):
         ur10.perturbed(mass_offset_kg=-100.0)
-    with pytest.raises(ModelError, match=r"perturbation mass_scale: expected a scalar or shape \(6,\), got \(4,\)"):
+    with pytest.raises(
+        ModelError, match=r"perturbation mass_scale: expected a scalar or shape \(6,\), got \(4,\)"
+    ):
         ur10.perturbed(mass_scale=[1, 1, 1, 1])
 
 

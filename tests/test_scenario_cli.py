@@ -48,8 +48,10 @@ def test_unknown_key(tmp_path, capsys):
 def test_unknown_controller_parameter(tmp_path, capsys):
     f = write_variant(tmp_path, lambda r: r["controller"]["params"].update(damping_limits=[0, 1]))
     err = cli_error(["validate", f], capsys)
-    assert err.startswith(f"impctl: error: {f}: controller.params.damping_limits: unknown parameter of "
-                          "'cartesian_impedance'; accepted: inertia, stiffness, damping, damping_ratio,")
+    assert err.startswith(
+        f"impctl: error: {f}: controller.params.damping_limits: unknown parameter of "
+        "'cartesian_impedance'; accepted: inertia, stiffness, damping, damping_ratio,"
+    )
 
 
 def test_wrong_type_and_shape(tmp_path, capsys):
@@ -62,7 +64,9 @@ def test_wrong_type_and_shape(tmp_path, capsys):
 
 
 def test_stiffness_not_spd(tmp_path, capsys):
-    f = write_variant(tmp_path, lambda r: r["controller"]["params"].update(stiffness=[1000, 1000, -5, 100, 100, 100]))
+    f = write_variant(
+        tmp_path, lambda r: r["controller"]["params"].update(stiffness=[1000, 1000, -5, 100, 100, 100])
+    )
     assert cli_error(["validate", f], capsys) == (
         f"impctl: error: {f}: controller.params.stiffness: must be positive semi-definite, smallest eigenvalue -5"
     )
@@ -70,7 +74,10 @@ def test_stiffness_not_spd(tmp_path, capsys):
 
 def test_nonpositive_dt(tmp_path, capsys):
     f = write_variant(tmp_path, lambda r: r["simulation"].update(physics_dt_s=0))
-    assert cli_error(["validate", f], capsys) == f"impctl: error: {f}: simulation.physics_dt_s: must be > 0, got 0"
+    assert (
+        cli_error(["validate", f], capsys)
+        == f"impctl: error: {f}: simulation.physics_dt_s: must be > 0, got 0"
+    )
 
 
 def test_rates_not_divisible(tmp_path, capsys):
@@ -102,7 +109,9 @@ def test_missing_required_and_bad_yaml(tmp_path, capsys):
     assert cli_error(["validate", f], capsys) == f"impctl: error: {f}: reference: required key is missing"
     bad = tmp_path / "bad.yaml"
     bad.write_text("name: x\nrobot: [unclosed\n")
-    assert cli_error(["validate", str(bad)], capsys).startswith(f"impctl: error: {bad}: not valid YAML (line 3")
+    assert cli_error(["validate", str(bad)], capsys).startswith(
+        f"impctl: error: {bad}: not valid YAML (line 3"
+    )
     assert cli_error(["validate", str(tmp_path / "none.yaml")], capsys).startswith(
         f"impctl: error: scenario file not found: {tmp_path / 'none.yaml'}; bundled scenarios:"
     )
@@ -129,7 +138,9 @@ def test_environment_point_rules(tmp_path):
 def test_quickstart_results_and_determinism(tmp_path):
     s = load_scenario(QUICKSTART, ["simulation.duration_s=1.5"])
     a = run_scenario(s, tmp_path / "a", viewer=False, plots=False)
-    b = run_scenario(load_scenario(QUICKSTART, ["simulation.duration_s=1.5"]), tmp_path / "b", viewer=False, plots=False)
+    b = run_scenario(
+        load_scenario(QUICKSTART, ["simulation.duration_s=1.5"]), tmp_path / "b", viewer=False, plots=False
+    )
     sa = json.loads((tmp_path / "a" / "summary.json").read_text())
     sb = json.loads((tmp_path / "b" / "summary.json").read_text())
     assert sa == sb
@@ -141,7 +152,9 @@ def test_quickstart_results_and_determinism(tmp_path):
     for name in ("t", "q", "v", "tau", "tool_position", "desired_position", "wrench_measured", "wrench_true"):
         assert getattr(traj, name).shape[0] == 1500
     # a different seed changes the sensor noise, hence the numbers
-    c = run_scenario(load_scenario(QUICKSTART, ["simulation.duration_s=1.5"], seed=7), None, viewer=False, plots=False)
+    c = run_scenario(
+        load_scenario(QUICKSTART, ["simulation.duration_s=1.5"], seed=7), None, viewer=False, plots=False
+    )
     assert not np.array_equal(c.trajectories[""].wrench_measured, traj.wrench_measured)
     assert b.summary["metrics"] == a.summary["metrics"]
 
@@ -175,6 +188,8 @@ def test_every_bundled_scenario_runs(name, tmp_path):
     raw = yaml.safe_load(bundled_scenarios()[name].read_text())
     if raw.get("learner"):
         overrides.append("learner.trials=2")
-    result = run_scenario(load_scenario(bundled_scenarios()[name], overrides), tmp_path, viewer=False, plots=False)
+    result = run_scenario(
+        load_scenario(bundled_scenarios()[name], overrides), tmp_path, viewer=False, plots=False
+    )
     assert result.summary["status"] in ("ok", "stopped"), result.summary.get("message")
     assert (tmp_path / "summary.json").is_file()

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from helpers import context
+
 from impctl.controllers.base import Command, Controller
 from impctl.dynamics import RobotDynamics
 from impctl.exceptions import ImpctlError, SimulationDiverged
@@ -50,8 +50,9 @@ def test_free_frictionless_plant_conserves_energy(ur10, integrator, dt, tol):
     ref = ConstantReference(ur10.q_home)
     sim = Simulator(Plant(ur10), FreeSpace(), physics_dt_s=dt, control_dt_s=dt * 10, integrator=integrator)
     q0 = ur10.q_home + 0.3
-    traj = sim.run(ZeroTorque(context(ur10, ref)), ref, q0, np.full(6, 0.5), duration_s=0.5,
-                   rng=np.random.default_rng(0))
+    traj = sim.run(
+        ZeroTorque(context(ur10, ref)), ref, q0, np.full(6, 0.5), duration_s=0.5, rng=np.random.default_rng(0)
+    )
     dyn = RobotDynamics(ur10)
     e = np.array([energy(dyn, q, v) for q, v in zip(traj.q, traj.v)])
     ke_max = max(dyn.kinetic_energy(q, v) for q, v in zip(traj.q, traj.v))  # the arm falls: ~170 J
@@ -109,7 +110,10 @@ def test_moving_plane_is_underdamped_mass_spring():
 
 def test_timestep_ratio_must_be_integer():
     assert check_timesteps(0.001, 0.008) == 8
-    with pytest.raises(ImpctlError, match=r"control_dt \(0\.0025 s\) must be an integer multiple of physics_dt \(0\.001 s\); their ratio is 2\.5"):
+    with pytest.raises(
+        ImpctlError,
+        match=r"control_dt \(0\.0025 s\) must be an integer multiple of physics_dt \(0\.001 s\); their ratio is 2\.5",
+    ):
         check_timesteps(0.001, 0.0025)
     with pytest.raises(ImpctlError, match="time steps must be > 0 s"):
         check_timesteps(0.0, 0.001)
@@ -119,8 +123,13 @@ def test_zero_order_hold_and_torque_limits(ur10):
     ref = ConstantReference(ur10.q_home)
     big = np.array([1000.0, 0, 0, 0, 0, 0])
     sim = Simulator(Plant(ur10, torque_limit_nm=ur10.effort_limit), physics_dt_s=1e-3, control_dt_s=4e-3)
-    traj = sim.run(ConstantTorque(context(ur10, ref), big), ref, ur10.q_home, duration_s=0.04,
-                   rng=np.random.default_rng(0))
+    traj = sim.run(
+        ConstantTorque(context(ur10, ref), big),
+        ref,
+        ur10.q_home,
+        duration_s=0.04,
+        rng=np.random.default_rng(0),
+    )
     assert len(traj) == 10
     np.testing.assert_allclose(traj.tau[:, 0], 330.0)  # UR10 shoulder limit
     np.testing.assert_allclose(traj.info["tau_cmd"][:, 0], 1000.0)
@@ -130,15 +139,25 @@ def test_divergence_ends_trial_and_keeps_data(ur10):
     ref = ConstantReference(ur10.q_home)
     sim = Simulator(Plant(ur10), velocity_bound_radps=5.0)
     huge = np.full(6, 5e4)
-    traj = sim.run(ConstantTorque(context(ur10, ref), huge), ref, ur10.q_home, duration_s=1.0,
-                   rng=np.random.default_rng(0))
+    traj = sim.run(
+        ConstantTorque(context(ur10, ref), huge),
+        ref,
+        ur10.q_home,
+        duration_s=1.0,
+        rng=np.random.default_rng(0),
+    )
     assert traj.status == "diverged"
     assert 0 < len(traj) < 1000
     assert "exceeds 5 rad/s" in traj.message
     sim_raise = Simulator(Plant(ur10), velocity_bound_radps=5.0, divergence="raise")
     with pytest.raises(SimulationDiverged):
-        sim_raise.run(ConstantTorque(context(ur10, ref), huge), ref, ur10.q_home, duration_s=1.0,
-                      rng=np.random.default_rng(0))
+        sim_raise.run(
+            ConstantTorque(context(ur10, ref), huge),
+            ref,
+            ur10.q_home,
+            duration_s=1.0,
+            rng=np.random.default_rng(0),
+        )
 
 
 def test_sensors_are_seeded_and_filtered():

@@ -34,12 +34,12 @@ import numpy as np
 import pinocchio as pin
 from scipy.linalg.lapack import dposv as _dposv
 
-_dot, _subtract = np.dot, np.subtract
-
 from ..dynamics import RobotDynamics
 from ..exceptions import InvalidGains
 from .base import Command, Controller, ControllerContext
 from .gains import damping_from_ratio, gain_matrix
+
+_dot, _subtract = np.dot, np.subtract
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 AXES = ("x", "y", "z", "rx", "ry", "rz")
@@ -59,14 +59,27 @@ class CartesianImpedance(Controller):
     reference_space = "cartesian"
     requires_model = True
 
-    def __init__(self, context: ControllerContext, inertia, stiffness, damping=None, damping_ratio=0.7,
-                 orientation=None, damping_lambda: float = 1e-3, nullspace_stiffness: float = 10.0,
-                 nullspace_damping: float | None = None, posture=None, task_axes=AXES,
-                 force_feedback: bool = True):
+    def __init__(
+        self,
+        context: ControllerContext,
+        inertia,
+        stiffness,
+        damping=None,
+        damping_ratio=0.7,
+        orientation=None,
+        damping_lambda: float = 1e-3,
+        nullspace_stiffness: float = 10.0,
+        nullspace_damping: float | None = None,
+        posture=None,
+        task_axes=AXES,
+        force_feedback: bool = True,
+    ):
         super().__init__(context)
         bad = [a for a in task_axes if a not in AXES]
         if bad or len(set(task_axes)) != len(task_axes) or not task_axes:
-            raise InvalidGains(f"controller.params.task_axes: expected distinct names from {list(AXES)}, got {list(task_axes)}")
+            raise InvalidGains(
+                f"controller.params.task_axes: expected distinct names from {list(AXES)}, got {list(task_axes)}"
+            )
         self.rows = np.array([AXES.index(a) for a in task_axes])
         self.m = len(self.rows)
         m = self.m
@@ -141,7 +154,7 @@ class CartesianImpedance(Controller):
         if self.force_feedback:
             zv[4][:] = wrench
         zv[5][:] = ad
-        xdd = self._G.dot(z)                 # Roveda eq. (32), all rows
+        xdd = self._G.dot(z)  # Roveda eq. (32), all rows
         xdd -= jdot_v
         if self._full:
             Js, xs, hs = J, xdd, z[12:18]

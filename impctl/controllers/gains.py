@@ -21,7 +21,9 @@ def gain_matrix(value, n: int, label: str, *, allow_zero: bool = False) -> np.nd
     elif arr.shape == (n, n):
         mat = arr.copy()
     else:
-        raise InvalidGains(f"{label}: expected a scalar, {n} diagonal values or a {n}x{n} matrix, got shape {arr.shape}")
+        raise InvalidGains(
+            f"{label}: expected a scalar, {n} diagonal values or a {n}x{n} matrix, got shape {arr.shape}"
+        )
     if not np.all(np.isfinite(mat)):
         raise InvalidGains(f"{label}: values must be finite, got {arr.tolist()}")
     if not np.allclose(mat, mat.T, rtol=1e-9, atol=1e-12):
@@ -29,9 +31,13 @@ def gain_matrix(value, n: int, label: str, *, allow_zero: bool = False) -> np.nd
     eig = np.linalg.eigvalsh(mat)
     if allow_zero:
         if eig.min() < -1e-12 * max(1.0, abs(eig).max()):
-            raise InvalidGains(f"{label}: must be positive semi-definite, smallest eigenvalue {eig.min():.6g}")
+            raise InvalidGains(
+                f"{label}: must be positive semi-definite, smallest eigenvalue {eig.min():.6g}"
+            )
     elif not eig.min() > 0:
-        raise InvalidGains(f"{label}: must be symmetric positive definite, smallest eigenvalue {eig.min():.6g}")
+        raise InvalidGains(
+            f"{label}: must be symmetric positive definite, smallest eigenvalue {eig.min():.6g}"
+        )
     return mat
 
 

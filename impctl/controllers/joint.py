@@ -79,14 +79,22 @@ class JointImpedance(_FeedforwardMixin, Controller):
     reference_space = "joint"
     requires_model = True
 
-    def __init__(self, context: ControllerContext, inertia, stiffness, damping=None, damping_ratio=1.0,
-                 force_feedback: bool = True):
+    def __init__(
+        self,
+        context: ControllerContext,
+        inertia,
+        stiffness,
+        damping=None,
+        damping_ratio=1.0,
+        force_feedback: bool = True,
+    ):
         super().__init__(context)
         n = context.nv
         self.Md = gain_matrix(inertia, n, "controller.params.inertia")
         self.Kd = gain_matrix(stiffness, n, "controller.params.stiffness")
         if damping is None:
             from .gains import damping_from_ratio
+
             self.Dd = damping_from_ratio(self.Md, self.Kd, damping_ratio)
         else:
             self.Dd = gain_matrix(damping, n, "controller.params.damping", allow_zero=True)

@@ -27,8 +27,15 @@ class PTypeILC(Learner):
     """Params: gain_p (N·m/rad), gain_d (N·m·s/rad), lead_steps (samples), q_filter_cutoff_hz
     (Hz or None), on_divergence ("keep" the last good profile, or "reset" to zero)."""
 
-    def __init__(self, context: LearnerContext, gain_p=10.0, gain_d=0.0, lead_steps: int = 1,
-                 q_filter_cutoff_hz: float | None = None, q_filter_order: int = 2):
+    def __init__(
+        self,
+        context: LearnerContext,
+        gain_p=10.0,
+        gain_d=0.0,
+        lead_steps: int = 1,
+        q_filter_cutoff_hz: float | None = None,
+        q_filter_order: int = 2,
+    ):
         super().__init__(context)
         n = context.nv
         self.Lp = gain_matrix(gain_p, n, "learner.params.gain_p", allow_zero=True)
@@ -50,7 +57,9 @@ class PTypeILC(Learner):
 
     def prepare(self, controller, k: int) -> None:
         if not hasattr(controller, "set_feedforward"):
-            raise ImpctlError(f"learner 'p_ilc' needs a controller with set_feedforward; got {type(controller).__name__}")
+            raise ImpctlError(
+                f"learner 'p_ilc' needs a controller with set_feedforward; got {type(controller).__name__}"
+            )
         controller.set_feedforward(self.tau_ff)
 
     def update(self, k: int, trajectory) -> dict:
@@ -62,8 +71,8 @@ class PTypeILC(Learner):
             return {"ilc_update_norm_nm": 0.0, "ilc_gain_scale_halved": True}
         e = trajectory.desired_position - trajectory.q
         ed = trajectory.desired_velocity - trajectory.v
-        shifted_e = np.vstack([e[self.lead:], np.repeat(e[-1:], self.lead, axis=0)])[:n]
-        shifted_ed = np.vstack([ed[self.lead:], np.repeat(ed[-1:], self.lead, axis=0)])[:n]
+        shifted_e = np.vstack([e[self.lead :], np.repeat(e[-1:], self.lead, axis=0)])[:n]
+        shifted_ed = np.vstack([ed[self.lead :], np.repeat(ed[-1:], self.lead, axis=0)])[:n]
         update = shifted_e @ self.Lp.T + shifted_ed @ self.Ld.T
         new = self.tau_ff + update
         if self.filter is not None and n > 3 * (len(self.filter[0]) + 1):

@@ -101,7 +101,9 @@ def run_trials(
             else:
                 since_best += 1
             if stop.tolerance is not None and value <= stop.tolerance:
-                result.stop_reason = f"{stop.metric} = {value:.6g} <= tolerance {stop.tolerance:g} at trial {k}"
+                result.stop_reason = (
+                    f"{stop.metric} = {value:.6g} <= tolerance {stop.tolerance:g} at trial {k}"
+                )
                 break
             if stop.patience is not None and since_best >= stop.patience:
                 result.stop_reason = f"no improvement of {stop.metric} for {stop.patience} trials (trial {k})"

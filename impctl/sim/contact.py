@@ -119,10 +119,21 @@ class MassSpringDamperPlane(ContactModel):
     with semi-implicit Euler at the physics step.
     """
 
-    def __init__(self, mass_kg: float, stiffness_npm: float, damping_nspm: float, point_m, normal,
-                 contact_stiffness_npm: float = 1e5, contact_damping_nspm: float = 50.0):
-        for label, value in (("mass_kg", mass_kg), ("stiffness_npm", stiffness_npm),
-                             ("contact_stiffness_npm", contact_stiffness_npm)):
+    def __init__(
+        self,
+        mass_kg: float,
+        stiffness_npm: float,
+        damping_nspm: float,
+        point_m,
+        normal,
+        contact_stiffness_npm: float = 1e5,
+        contact_damping_nspm: float = 50.0,
+    ):
+        for label, value in (
+            ("mass_kg", mass_kg),
+            ("stiffness_npm", stiffness_npm),
+            ("contact_stiffness_npm", contact_stiffness_npm),
+        ):
             if not value > 0:
                 raise ImpctlError(f"moving plane {label} must be > 0, got {value}")
         if damping_nspm < 0 or contact_damping_nspm < 0:
@@ -159,7 +170,9 @@ class MassSpringDamperPlane(ContactModel):
             self._fn = 0.0
             self._out[:] = 0.0
             return self._out
-        fn = self.contact_stiffness * penetration - self.contact_damping * (float(n.dot(velocity_mps)) + self.s_dot)
+        fn = self.contact_stiffness * penetration - self.contact_damping * (
+            float(n.dot(velocity_mps)) + self.s_dot
+        )
         if fn < 0.0:
             fn = 0.0
         self._fn = fn

@@ -22,7 +22,9 @@ def semi_implicit_euler(model: pin.Model, q: np.ndarray, v: np.ndarray, a: np.nd
     return pin.integrate(model, q, v_next * h), v_next
 
 
-def rk4(model: pin.Model, q: np.ndarray, v: np.ndarray, accel: AccelFn, h: float, a1: np.ndarray | None = None):
+def rk4(
+    model: pin.Model, q: np.ndarray, v: np.ndarray, accel: AccelFn, h: float, a1: np.ndarray | None = None
+):
     """One RK4 step of q̇ = v, v̇ = accel(q, v). ``a1`` may pass accel(q, v) if already known."""
     k1v = accel(q, v) if a1 is None else a1
     k1q = v

@@ -29,7 +29,9 @@ class Plant:
         contact_frame: frame where contact forces act and the F/T sensor sits.
     """
 
-    def __init__(self, robot: RobotModel, friction=None, torque_limit_nm=None, contact_frame: str | None = None):
+    def __init__(
+        self, robot: RobotModel, friction=None, torque_limit_nm=None, contact_frame: str | None = None
+    ):
         self.robot = robot
         self.model = robot.model
         self.data = robot.create_data()
@@ -70,8 +72,9 @@ class Plant:
         vel = pin.getFrameVelocity(self.model, self.data, self.frame_id, _LWA)
         return oMf.translation, vel.linear, oMf.rotation
 
-    def acceleration(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, force_world=None,
-                     rotation=None) -> np.ndarray:
+    def acceleration(
+        self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, force_world=None, rotation=None
+    ) -> np.ndarray:
         """q̈ (nv,) for applied torque ``tau`` (already saturated) and contact force (N, world)."""
         if self.friction is not None:
             tau = tau - self.friction.torque(v)

@@ -75,8 +75,14 @@ class ForceTorqueSensor:
     ``noise_n`` × ``torque_noise_ratio`` (m).
     """
 
-    def __init__(self, noise_n: float = 0.0, noise: str = "gaussian", cutoff_hz: float | None = None,
-                 dt_s: float = 1e-3, torque_noise_ratio: float = 0.1):
+    def __init__(
+        self,
+        noise_n: float = 0.0,
+        noise: str = "gaussian",
+        cutoff_hz: float | None = None,
+        dt_s: float = 1e-3,
+        torque_noise_ratio: float = 0.1,
+    ):
         if noise not in ("gaussian", "uniform"):
             raise ImpctlError(f"force sensor noise must be 'gaussian' or 'uniform', got {noise!r}")
         if noise_n < 0:

@@ -47,10 +47,19 @@ class Simulator:
         divergence: ``"status"`` (end the trial, keep the data) or ``"raise"``.
     """
 
-    def __init__(self, plant: Plant, environment: ContactModel | None = None, *, physics_dt_s: float = 1e-3,
-                 control_dt_s: float = 1e-3, integrator: str = "semi_implicit_euler",
-                 joint_sensor: JointStateSensor | None = None, force_sensor: ForceTorqueSensor | None = None,
-                 velocity_bound_radps: float = 100.0, divergence: str = "status"):
+    def __init__(
+        self,
+        plant: Plant,
+        environment: ContactModel | None = None,
+        *,
+        physics_dt_s: float = 1e-3,
+        control_dt_s: float = 1e-3,
+        integrator: str = "semi_implicit_euler",
+        joint_sensor: JointStateSensor | None = None,
+        force_sensor: ForceTorqueSensor | None = None,
+        velocity_bound_radps: float = 100.0,
+        divergence: str = "status",
+    ):
         if integrator not in INTEGRATORS:
             raise ImpctlError(f"unknown integrator {integrator!r}; accepted: {', '.join(INTEGRATORS)}")
         if divergence not in ("status", "raise"):
@@ -66,15 +75,27 @@ class Simulator:
         self.velocity_bound = float(velocity_bound_radps)
         self.divergence = divergence
 
-    def run(self, controller: Controller, reference, q0, v0=None, *, duration_s: float,
-            rng: np.random.Generator, env_stiffness_scale: float = 1.0, metadata: dict | None = None) -> Trajectory:
+    def run(
+        self,
+        controller: Controller,
+        reference,
+        q0,
+        v0=None,
+        *,
+        duration_s: float,
+        rng: np.random.Generator,
+        env_stiffness_scale: float = 1.0,
+        metadata: dict | None = None,
+    ) -> Trajectory:
         """Simulate one trial of ``duration_s`` from (q0, v0); returns the recorded :class:`Trajectory`."""
         plant, env = self.plant, self.environment
         model = plant.model
         nq, nv = plant.nq, plant.nv
         n_steps = int(round(duration_s / self.control_dt))
         if n_steps < 1:
-            raise ImpctlError(f"duration ({duration_s} s) is shorter than one control step ({self.control_dt} s)")
+            raise ImpctlError(
+                f"duration ({duration_s} s) is shorter than one control step ({self.control_dt} s)"
+            )
         q = np.array(q0, dtype=float)
         v = np.zeros(nv) if v0 is None else np.array(v0, dtype=float)
         if q.shape != (nq,) or v.shape != (nv,):
@@ -152,15 +173,17 @@ class Simulator:
             for _ in range(substeps):
                 if free:
                     if use_rk4:
-                        q, v = rk4(model, q, v, lambda qq, vv: accel(qq, vv, tau), h)
+                        q, v = rk4(model, q, v, lambda qq, vv, tau=tau: accel(qq, vv, tau), h)
                     else:
                         v = v + accel(q, v, tau) * h
                         q = integrate(model, q, v * h)
                 else:
                     if use_rk4:
-                        def contact_accel(qq, vv):
+
+                        def contact_accel(qq, vv, tau=tau):
                             p2, v2, r2 = contact_state(qq, vv)
                             return accel(qq, vv, tau, env_force(p2, v2), r2)
+
                         q, v = rk4(model, q, v, contact_accel, h)
                     else:
                         v = v + accel(q, v, tau, force_true, rot) * h
@@ -172,21 +195,37 @@ class Simulator:
             if not dot(v, v) < bound2:
                 status = "diverged"
                 vnorm = float(np.sqrt(dot(v, v)))
-                message = (f"state diverged at t = {t + self.control_dt:.4f} s: "
-                           f"‖q̇‖ = {vnorm:.3g} rad/s exceeds {self.velocity_bound:g} rad/s or is not finite")
+                message = (
+                    f"state diverged at t = {t + self.control_dt:.4f} s: "
+                    f"‖q̇‖ = {vnorm:.3g} rad/s exceeds {self.velocity_bound:g} rad/s or is not finite"
+                )
                 if self.divergence == "raise":
                     raise SimulationDiverged(message, time=t + self.control_dt)
                 break
         n = k + 1
         traj = Trajectory(
-            t=log_t[:n], q=log_q[:n], v=log_v[:n], tau=log_tau[:n],
-            desired_position=log_pd[:n], desired_velocity=log_vd[:n], desired_acceleration=log_ad[:n],
-            wrench_measured=log_wm[:n], wrench_true=log_wt[:n], tool_position=log_pos[:n],
-            tool_rotation=log_rot[:n], env_state=log_env[:n],
+            t=log_t[:n],
+            q=log_q[:n],
+            v=log_v[:n],
+            tau=log_tau[:n],
+            desired_position=log_pd[:n],
+            desired_velocity=log_vd[:n],
+            desired_acceleration=log_ad[:n],
+            wrench_measured=log_wm[:n],
+            wrench_true=log_wt[:n],
+            tool_position=log_pos[:n],
+            tool_rotation=log_rot[:n],
+            env_state=log_env[:n],
             info={key: val[:n] for key, val in info_logs.items()},
-            status=status, message=message,
-            metadata={"reference_space": reference.space, "control_dt_s": self.control_dt,
-                      "physics_dt_s": self.physics_dt, "integrator": self.integrator,
-                      "tool_frame": plant.contact_frame, **(metadata or {})},
+            status=status,
+            message=message,
+            metadata={
+                "reference_space": reference.space,
+                "control_dt_s": self.control_dt,
+                "physics_dt_s": self.physics_dt,
+                "integrator": self.integrator,
+                "tool_frame": plant.contact_frame,
+                **(metadata or {}),
+            },
         )
         return traj

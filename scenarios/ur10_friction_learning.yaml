@@ -1,0 +1,67 @@
+# Roveda et al., section III / V-A: iterative friction learning with reinforcement on the UR10.
+# Free motion along x with the cycloidal reference of V-A in Cartesian impedance (M 5, K 5000/250,
+# xi 0.7) with dynamics compensation (appendix B); the plant carries the Table I friction (eq. (25),
+# Stribeck reading) that the controller does not know. The learner runs iteration k = 0 without
+# compensation (G from R(:, 0)), k = 1 with Table IV, then eqs. (6)-(10); exits: rho, n, sigma.
+# Figures: benchmarks/roveda_reproduction.py (the closing note of issue #5).
+#
+# robot.armature_kgm2: reflected rotor inertia, applied to the loaded model, hence to the nominal
+# model AND the plant (RobotModel.with_armature).
+# Without it Table I's friction on the bare example-robot-data wrist (M66 = 5.7e-4 kg m^2) diverges at
+# physics_dt 1 ms and chatters at 0.1 ms (see impctl/learning/roveda.py).
+name: ur10_friction_learning
+description: Roveda III / V-A — friction parameters learned over repetitions of a free x motion (UR10)
+seed: 0
+robot:
+  name: ur10
+  tool_frame: tool0
+  armature_kgm2: 0.1                  # MuJoCo Menagerie's UR10e value for every joint (see above)
+  q0: [-1.5707963268, -1.5707963268, 1.5707963268, -1.5707963268, -1.5707963268, 0.0]  # +x is tangential
+plant:
+  perturbation:
+    mass_scale: 1.02                  # the controller's rigid-body model is 2 % off (cf. Table VI residuals)
+  friction:
+    kind: exponential
+    preset: roveda_table_i            # the truth; the controller never sees it
+    smoothing_velocity: 0.01          # rad/s
+  torque_limits: urdf
+environment:
+  kind: free
+reference:
+  kind: cycloidal                     # x^d = x0 + h (c - sin(2 pi c) / (2 pi)), V-A
+  space: cartesian
+  start: current
+  offset: [0.2, 0.0, 0.0]             # h = 0.2 m (the paper gives no h)
+  duration: 8.0                       # c = 0:0.001:1 sampled at 125 Hz
+  t0: 0.5
+controller:
+  type: roveda_friction_impedance
+  model: nominal
+  friction: null                      # F_p^0 = 0; the learner sets the estimate before every trial
+  params:
+    inertia: 5.0                      # M = diag(5, ...) (kg, kg m^2)
+    stiffness: [5000, 5000, 5000, 250, 250, 250]   # N/m, N m/rad
+    damping_ratio: 0.7                # D_ii = 2 xi sqrt(K_ii M_ii)
+learner:
+  type: roveda_friction
+  trials: 41                          # iterations k = 0..40
+  params:
+    initial_params: roveda_table_iv   # F_p at k = 1 (eta1 = alpha1, eta2 = eta3 = alpha2)
+    prior_params: initial             # F̄_p of G = diag(R(:, 0))^-1 F̄_p kappa_f
+    kappa_f: 0.1                      # V-A range [0.01, 0.1]
+    reduction_lambda: 0.5             # V-A
+    tolerance_rho_nm: 0.0             # rho (N m); 0: never
+    patience_sigma: 5                 # sigma iterations without improving min P
+    max_iterations_n: 40              # n
+    divergence_ratio: 2.0             # P(k) > 2 min P counts as over-compensation / divergence
+    smoothing_velocity_radps: 0.01
+    signal: E                         # the paper's error function; "mapped" = our variant
+task:
+  force_axis: [1.0, 0.0, 0.0]
+simulation:
+  duration_s: 9.5
+  physics_dt_s: 0.00025               # Table I friction is stiff: see impctl/learning/roveda.py
+  control_dt_s: 0.008                 # 125 Hz, as the paper's UR10 controller
+outputs:
+  plots: true
+  viewer: false
