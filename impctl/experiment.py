@@ -142,20 +142,15 @@ def run_scenario(
     else:
         stop = make_stop_rule(scenario)
         keep_all = scenario.resolved["learner"]["keep_trials"] == "all"
-        kept: dict[int, Trajectory] = {}
+        finished: list = []
 
         def on_trial(record):
+            # summary.json after every trial: a crash or Ctrl-C keeps what finished
+            finished.append(record)
             if progress:
                 progress(record["k"], stop.max_trials, record)
             if out_dir is not None:
-                partial = _summary(scenario, "running", {}, trials_so_far)
-                write_summary(out_dir, partial)
-
-        trials_so_far: list = []
-
-        def on_trial_wrapped(record):
-            trials_so_far.append(record)
-            on_trial(record)
+                write_summary(out_dir, _summary(scenario, "running", {}, finished))
 
         lr = run_trials(
             run_trial,
@@ -164,13 +159,15 @@ def run_scenario(
             stop,
             seed=scenario.seed,
             trial_metrics=lambda tr: trial_metrics(tr, task),
-            on_trial=on_trial_wrapped,
+            on_trial=on_trial,
             should_stop=should_stop,
-            keep=lambda k: True,
         )
         trajectories = lr.trajectories
         ks = sorted(trajectories)
-        best = lr.best_trial if lr.best_trial is not None else ks[-1]
+        learned = exp.learner.result()
+        # the learner's own notion of its best trial (e.g. Roveda's optimal iteration) wins over
+        # the stop metric's; without either, the last trial
+        best = learned.get("best_trial") or lr.best_trial or ks[-1]
         chosen = ks if keep_all else sorted({ks[0], best, ks[-1]})
         kept = {k: trajectories[k] for k in chosen}
         result.trajectories = {f"trial_{k:03d}": kept[k] for k in kept}
@@ -180,7 +177,7 @@ def run_scenario(
             "stop_reason": lr.stop_reason,
             "first": lr.trials[0],
             "last": lr.trials[-1],
-            "learned": exp.learner.result(),
+            "learned": learned,
         }
         result.summary = _summary(scenario, lr.status, metrics, lr.trials)
     if out_dir is not None:
@@ -210,20 +207,15 @@ def _viewer(out_dir: Path, exp: Experiment, result: RunResult) -> list[Path]:
         from .viz.viewer import write_viewer_html
     except ImportError:
         return []
+    from .viewing import environment_for_viewer, trial_labels
+
+    resolved = exp.scenario.resolved
     path = write_viewer_html(
         out_dir / "viewer.html",
         exp.robot,
         result.trajectories,
-        environment=exp.scenario.resolved["environment"] | {"point_resolved_m": _env_point(exp)},
+        environment=environment_for_viewer(resolved, exp.tool_position0_m),
         title=exp.scenario.name,
+        labels=trial_labels(result.summary, result.trajectories),
     )
     return [Path(path)]
-
-
-def _env_point(exp: Experiment):
-    env = exp.scenario.resolved["environment"]
-    if env["kind"] == "free":
-        return None
-    if env.get("point_m") is not None:
-        return env["point_m"]
-    return (exp.tool_position0_m + np.asarray(env["point_offset_m"])).tolist()

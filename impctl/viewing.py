@@ -1,0 +1,88 @@
+"""Glue between a results directory and the viewer (``impctl view DIR``).
+
+Reads ``DIR/summary.json`` (the resolved scenario: robot, environment) and
+``DIR/trajectory.npz``, rebuilds the robot's kinematic model and hands both to
+:mod:`impctl.viz.viewer` (imported lazily: ``import impctl`` never imports meshcat).
+"""
+
+from __future__ import annotations
+
+import json
+import webbrowser
+from pathlib import Path
+
+import numpy as np
+
+from .exceptions import ImpctlError
+from .model import RobotModel, load_robot
+from .trajectory import Trajectory, load_trajectories
+
+
+def robot_from_resolved(resolved: dict, base_dir: Path | None = None) -> RobotModel:
+    """The robot of a resolved scenario (as written in summary.json)."""
+    cfg = resolved["robot"]
+    source = cfg.get("name") or cfg.get("urdf")
+    if cfg.get("urdf") and base_dir is not None and not Path(cfg["urdf"]).is_absolute():
+        source = str((base_dir / cfg["urdf"]).resolve())
+    return load_robot(source, tool_frame=cfg.get("tool_frame"), gravity_mps2=cfg.get("gravity_mps2"),
+                      armature_kgm2=cfg.get("armature_kgm2"))
+
+
+def environment_for_viewer(resolved: dict, tool_position0_m) -> dict:
+    """The environment section with the surface point resolved to world coordinates (m)."""
+    env = dict(resolved.get("environment") or {"kind": "free"})
+    if env.get("kind", "free") != "free":
+        if env.get("point_m") is not None:
+            env["point_resolved_m"] = list(env["point_m"])
+        else:
+            env["point_resolved_m"] = (np.asarray(tool_position0_m) + np.asarray(env["point_offset_m"])).tolist()
+    return env
+
+
+def trial_labels(summary: dict, keys) -> dict[str, str]:
+    """Labels such as "trial 1 (first)", "trial 7 (best)", "trial 12 (last)" for kept trials."""
+    metrics = summary.get("metrics", {})
+    trials = summary.get("trials") or []
+    best = metrics.get("best_trial")
+    first = trials[0]["k"] if trials else None
+    last = trials[-1]["k"] if trials else None
+    labels = {}
+    for key in keys:
+        if not key.startswith("trial_"):
+            continue
+        k = int(key.split("_")[1])
+        tags = [name for name, value in (("first", first), ("best", best), ("last", last)) if value == k]
+        labels[key] = f"trial {k}" + (f" ({', '.join(tags)})" if tags else "")
+    return labels
+
+
+def load_results(results_dir: Path) -> tuple[dict, dict[str, Trajectory]]:
+    results_dir = Path(results_dir)
+    summary_path, traj_path = results_dir / "summary.json", results_dir / "trajectory.npz"
+    for path in (summary_path, traj_path):
+        if not path.is_file():
+            raise ImpctlError(f"{results_dir} is not a results directory: {path.name} is missing "
+                              "(write one with: impctl run SCENARIO --out DIR)")
+    try:
+        summary = json.loads(summary_path.read_text())
+    except json.JSONDecodeError as exc:
+        raise ImpctlError(f"{summary_path}: not valid JSON ({exc})") from None
+    return summary, load_trajectories(traj_path)
+
+
+def view_results(results_dir: Path, *, open_browser: bool = True, host: str = "127.0.0.1") -> str:
+    """Serve a results directory's scene live on the loopback interface; returns the URL."""
+    summary, trajectories = load_results(results_dir)
+    resolved = summary["scenario"]
+    robot = robot_from_resolved(resolved)
+    first = next(iter(trajectories.values()))
+    environment = environment_for_viewer(resolved, first.tool_position[0])
+    from .viz.viewer import serve_viewer
+
+    url = serve_viewer(robot, trajectories, environment, host=host, labels=trial_labels(summary, trajectories))
+    if open_browser:
+        try:
+            webbrowser.open(str(url))
+        except webbrowser.Error:
+            pass
+    return str(url)
