@@ -41,7 +41,9 @@ def trial_metrics(traj: Trajectory, task: dict) -> dict:
     if len(traj) == 0:
         return out
     if traj.reference_space == "cartesian":
-        track = M.position_tracking(traj.desired_position, traj.tool_position)
+        # a controller that generates its own desired path (Duan's learned DS) logs it
+        desired = traj.info.get("desired_position", traj.desired_position)
+        track = M.position_tracking(desired, traj.tool_position)
         out["position_error_rms_m"], out["position_error_max_m"] = track["rms"], track["max"]
     else:
         track = M.position_tracking(traj.desired_position, traj.q)

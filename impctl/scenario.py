@@ -30,7 +30,7 @@ from .learning.runner import StopRule
 from .model import Payload, RobotModel, load_robot
 from .references import reference_from_config
 from .resources import bundled_scenarios
-from .sim.contact import FreeSpace, MassSpringDamperPlane, SpringDamperPlane
+from .sim.contact import ForcePulses, FreeSpace, MassSpringDamperPlane, SpringDamperPlane
 from .sim.integrators import INTEGRATORS
 from .sim.plant import Plant
 from .sim.sensors import ForceTorqueSensor, JointStateSensor
@@ -78,9 +78,11 @@ SENSOR_KEYS = {
     "force_noise": "gaussian",
     "force_cutoff_hz": None,
 }
-ENV_KINDS = ("free", "plane", "moving_plane")
+ENV_KINDS = ("free", "plane", "moving_plane", "force_pulses")
+PULSE_KEYS = {"t_on_s": _MISSING, "t_off_s": _MISSING, "force_n": _MISSING}
 ENV_KEYS = {
     "free": {"kind": "free"},
+    "force_pulses": {"kind": "force_pulses", "pulses": _MISSING},
     "plane": {
         "kind": "plane",
         "stiffness_npm": _MISSING,
@@ -212,11 +214,7 @@ def _describe(value) -> str:
     if isinstance(value, dict):
         return "a mapping"
     if isinstance(value, (list, tuple)):
-        return (
-            f"a list of {len(value)} items {list(value)!r}"
-            if len(value) <= 8
-            else f"a list of {len(value)} items"
-        )
+        return f"a list of {len(value)} items {list(value)!r}" if len(value) <= 8 else f"a list of {len(value)} items"
     if value is None:
         return "null"
     return f"{type(value).__name__} {value!r}"
@@ -280,9 +278,7 @@ def resolve_scenario_path(name_or_path: str) -> Path:
     if stem in bundled and (len(path.parts) == 1 or not path.exists()):
         if len(path.parts) == 1 or path.parent.name == "scenarios":
             return bundled[stem]
-    raise ScenarioError(
-        f"scenario file not found: {name_or_path}; bundled scenarios: {', '.join(bundled) or 'none'}"
-    )
+    raise ScenarioError(f"scenario file not found: {name_or_path}; bundled scenarios: {', '.join(bundled) or 'none'}")
 
 
 def load_scenario(name_or_path: str | Path, overrides: list[str] = (), seed: int | None = None) -> Scenario:
@@ -405,9 +401,7 @@ def validate(raw: dict, *, file: str, base_dir: Path) -> Scenario:
     task["force_axis"] = c.vector(task["force_axis"], "task.force_axis", 3)
     if not np.linalg.norm(task["force_axis"]) > 0:
         c.fail("task.force_axis", "must be a non-zero vector")
-    task["contact_threshold_n"] = c.number(
-        task["contact_threshold_n"], "task.contact_threshold_n", nonneg=True
-    )
+    task["contact_threshold_n"] = c.number(task["contact_threshold_n"], "task.contact_threshold_n", nonneg=True)
     task["settling_band"] = c.number(task["settling_band"], "task.settling_band", positive=True)
     top["task"] = task
 
@@ -440,9 +434,7 @@ def _load_robot(c: _Checker, cfg: dict, base_dir: Path) -> RobotModel:
         c.fail(where, str(exc))
     if cfg["armature_kgm2"] is not None:
         # reflected rotor inertia: part of the robot, so the nominal model and the plant share it
-        cfg["armature_kgm2"] = c.vector(
-            cfg["armature_kgm2"], "robot.armature_kgm2", robot.nv, allow_scalar=True
-        )
+        cfg["armature_kgm2"] = c.vector(cfg["armature_kgm2"], "robot.armature_kgm2", robot.nv, allow_scalar=True)
         try:
             robot = robot.with_armature(cfg["armature_kgm2"])
         except ModelError as exc:
@@ -528,6 +520,24 @@ def _validate_environment(c: _Checker, value) -> dict:
     kind = value.get("kind", "free")
     c.string(kind, "environment.kind", ENV_KINDS)
     env = c.section(value, "environment", ENV_KEYS[kind])
+    if kind == "force_pulses":
+        if not isinstance(env["pulses"], list) or not env["pulses"]:
+            c.fail(
+                "environment.pulses",
+                f"expected a list of pulses {{t_on_s, t_off_s, force_n}}, got {_describe(env['pulses'])}",
+            )
+        pulses = []
+        for i, pulse in enumerate(env["pulses"]):
+            where = f"environment.pulses[{i}]"
+            p = c.section(pulse, where, PULSE_KEYS)
+            p["t_on_s"] = c.number(p["t_on_s"], f"{where}.t_on_s", nonneg=True)
+            p["t_off_s"] = c.number(p["t_off_s"], f"{where}.t_off_s", positive=True)
+            if not p["t_off_s"] > p["t_on_s"]:
+                c.fail(f"{where}.t_off_s", f"must be after t_on_s ({p['t_on_s']} s), got {p['t_off_s']}")
+            p["force_n"] = c.vector(p["force_n"], f"{where}.force_n", 3)
+            pulses.append(p)
+        env["pulses"] = pulses
+        return env
     for key in ("stiffness_npm", "mass_kg", "contact_stiffness_npm"):
         if key in env:
             env[key] = c.number(env[key], f"environment.{key}", positive=True)
@@ -559,9 +569,7 @@ def _validate_environment(c: _Checker, value) -> dict:
 def _check_params(c: _Checker, cls, params: dict, path: str) -> None:
     """Keys of ``params`` against the constructor keywords of ``cls`` (after ``context``)."""
     sig = inspect.signature(cls.__init__)
-    accepted = [
-        n for n, p in list(sig.parameters.items())[2:] if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)
-    ]
+    accepted = [n for n, p in list(sig.parameters.items())[2:] if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)]
     unknown = sorted(set(params) - set(accepted))
     if unknown:
         c.fail(
@@ -628,9 +636,7 @@ def build(scenario: Scenario, *, _robot: RobotModel | None = None) -> Experiment
         if pl["payload"] is not None:
             pay = pl["payload"]
             plant_robot = plant_robot.with_payload(
-                Payload(
-                    pay["frame"], pay["mass_kg"], tuple(pay["com_m"]), tuple(map(tuple, pay["inertia_kgm2"]))
-                )
+                Payload(pay["frame"], pay["mass_kg"], tuple(pay["com_m"]), tuple(map(tuple, pay["inertia_kgm2"])))
             )
     except ModelError as exc:
         c.fail("plant.perturbation", str(exc))
@@ -686,9 +692,7 @@ def build(scenario: Scenario, *, _robot: RobotModel | None = None) -> Experiment
         c.fail("controller.model", f"controller {ctrl['type']!r} needs a model; got 'none'")
     if ctrl["friction"] is not None:
         cfg = ctrl["friction"]
-        ctrl_friction = friction_from_config(
-            cfg["kind"], robot.nv, {k: v for k, v in cfg.items() if k != "kind"}
-        )
+        ctrl_friction = friction_from_config(cfg["kind"], robot.nv, {k: v for k, v in cfg.items() if k != "kind"})
     if reference.space != cls.reference_space:
         c.fail(
             "reference.space",
@@ -760,11 +764,9 @@ def _build_environment(env: dict, tool0: np.ndarray):
     kind = env["kind"]
     if kind == "free":
         return FreeSpace()
-    point = (
-        np.asarray(env["point_m"])
-        if env["point_m"] is not None
-        else tool0 + np.asarray(env["point_offset_m"])
-    )
+    if kind == "force_pulses":
+        return ForcePulses([(p["t_on_s"], p["t_off_s"], p["force_n"]) for p in env["pulses"]])
+    point = np.asarray(env["point_m"]) if env["point_m"] is not None else tool0 + np.asarray(env["point_offset_m"])
     if kind == "plane":
         return SpringDamperPlane(env["stiffness_npm"], env["damping_nspm"], point, env["normal"])
     return MassSpringDamperPlane(

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from .elm import ELM, OSELM, sigmoid
 from .rbf import GaussianRBF, GLMatrixRBF, gl_dot, gl_scale
 
-__all__ = ["GLMatrixRBF", "GaussianRBF", "gl_dot", "gl_scale"]
+__all__ = ["ELM", "GLMatrixRBF", "GaussianRBF", "OSELM", "gl_dot", "gl_scale", "sigmoid"]

@@ -133,6 +133,10 @@ class CartesianImpedance(Controller):
         self._lam2_eye = self.lam2 * np.eye(m)
         self._full = m == 6
         self._info = {}
+        # translational blocks over the selected x/y/z axes (logged for the viewer's ellipsoids)
+        lin = [i for i, r in enumerate(self.rows) if r < 3]
+        self._K_xyz = self.K[np.ix_(lin, lin)].copy()
+        self._D_xyz = self.D[np.ix_(lin, lin)].copy()
 
     def step(self, t, q, v, setpoint, wrench):
         model, data, fid = self.model, self.data, self.fid
@@ -176,8 +180,11 @@ class CartesianImpedance(Controller):
         tau = pin.rnea(model, data, q, v, gamma) - Js.T.dot(hs)
         if self.friction is not None:
             tau += self.friction.torque(v)
-        self._info["pose_error"] = z[6:12]
-        return Command(tau, self._info)
+        info = self._info
+        info["pose_error"] = z[6:12]
+        info["stiffness"] = self._K_xyz
+        info["damping"] = self._D_xyz
+        return Command(tau, info)
 
     def trial_parameters(self):
         return {"stiffness_diag": np.diag(self.K).tolist(), "damping_diag": np.diag(self.D).tolist()}

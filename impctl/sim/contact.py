@@ -170,9 +170,7 @@ class MassSpringDamperPlane(ContactModel):
             self._fn = 0.0
             self._out[:] = 0.0
             return self._out
-        fn = self.contact_stiffness * penetration - self.contact_damping * (
-            float(n.dot(velocity_mps)) + self.s_dot
-        )
+        fn = self.contact_stiffness * penetration - self.contact_damping * (float(n.dot(velocity_mps)) + self.s_dot)
         if fn < 0.0:
             fn = 0.0
         self._fn = fn
@@ -186,3 +184,37 @@ class MassSpringDamperPlane(ContactModel):
 
     def state(self) -> np.ndarray:
         return np.array([self.s, self.s_dot])
+
+
+class ForcePulses(ContactModel):
+    """External pushes on the tool: force ``force_n`` (N, world) during [t_on_s, t_off_s) (s).
+
+    A disturbance for showing compliance (e.g. a person pushing the arm during a
+    reproduction, Duan et al. 5.3). Time runs with :meth:`advance` from 0 at :meth:`reset`.
+    """
+
+    def __init__(self, pulses):
+        parsed = []
+        for i, (t_on, t_off, force) in enumerate(pulses):
+            f = np.asarray(force, dtype=float)
+            if f.shape != (3,) or not np.all(np.isfinite(f)):
+                raise ImpctlError(f"pulse {i}: force_n must be 3 finite numbers (N), got {force!r}")
+            if not 0 <= t_on < t_off:
+                raise ImpctlError(f"pulse {i}: expected 0 <= t_on_s < t_off_s, got {t_on}, {t_off}")
+            parsed.append((float(t_on), float(t_off), f))
+        self.pulses = parsed
+        self.t = 0.0
+        self._zero = np.zeros(3)
+
+    def reset(self, stiffness_scale: float = 1.0) -> None:
+        self.t = 0.0
+
+    def advance(self, dt_s: float) -> None:
+        self.t += dt_s
+
+    def force(self, position_m, velocity_mps):
+        t = self.t
+        for t_on, t_off, f in self.pulses:
+            if t_on <= t < t_off:
+                return f
+        return self._zero

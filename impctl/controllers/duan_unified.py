@@ -1,0 +1,235 @@
+"""Duan et al.'s unified controller: learned motion + learned variable impedance (eqs. (4), (29)).
+
+Everything is learned in the constructor, before execution, from demonstrations (one-shot
+learning from demonstration, not a learner across trials):
+
+1. demonstration: a simulated teacher (``kind: doll_box`` — section 5.3, ``kind: placement`` —
+   section 5.1) or recorded files (``kind: file``), see :mod:`impctl.duan.demonstrations`;
+2. motion: OS-ELM DS ẋ = f(x), chunk by chunk (eqs. (5)–(11)), plus the named stabilisation
+   (:func:`impctl.duan.motion.learn_motion_model`; ``stabilization: none`` is the paper's plain DS);
+3. impedance: sliding-window force covariance → K (eqs. (12)–(19)), B = γ√K (20), α by (25);
+4. stability check (23)/(28) along the profile: a failing profile is refused with the check's
+   message (``on_unstable: refuse``) or its stiffness rate is clamped (``clamp``, eq. (27));
+5. desired path: x_dⁿ = f(x_dⁿ⁻¹)Δt + x_dⁿ⁻¹ from x_d⁰ = the tool position at q0 (section 2).
+
+Per control step (eq. (4) executed through eq. (29)):
+
+    F = M ẍ_d + B(t)(ẋ_d − ẋ) + K(t)(x_d − x),   ẋ_d = f(x_d), ẍ_d = ḟ(x_d)          (4)
+    τ = g(q) + J(q)ᵀ F  [− D_n N(q)ᵀ q̇]                                              (29)
+
+with x, ẋ = J q̇ from the measured joints and the granted model; J the 3×nv linear Jacobian.
+
+Deviations from the paper, on purpose:
+- Eq. (4)'s −M ẍ term needs the measured Cartesian acceleration, which the controller does not
+  have (a finite difference of ẋ one step late makes an acceleration-feedback loop that is
+  unstable when M exceeds the arm's task inertia); only the feed-forward M ẍ_d is applied
+  (``inertia_term: feedforward``) or nothing (``none``). The closed loop's inertia is then the
+  arm's own Λ(q); M enters the stability check, so the default M = 2.5 kg bounds the largest
+  eigenvalue of the WAM's Λ(q) in the workspace used (≈ 2.3–2.6 kg, measured).
+- The 4-DoF WAM is redundant for a 3-D position task; the self-motion that JᵀF does not see is
+  damped by a null-space joint damping −D_n (I − Jᵀ J⁺ᵀ) q̇ (J⁺ = Jᵀ(JJᵀ)⁻¹), not in the paper.
+- K(t), B(t) are indexed by time along the demonstration (the paper's K_{n,Δt}) and linearly
+  interpolated between the 500 Hz samples; after the demonstration's end the last value is held.
+- Demonstrations are simulated teachers unless a file is given (see demonstrations.py).
+- ``seed`` (optional) overrides the scenario's generator ``context.rng`` for a fixed draw.
+"""
+
+from __future__ import annotations
+
+import inspect
+
+import numpy as np
+import pinocchio as pin
+
+from ..duan import demonstrations as demo_mod
+from ..duan.motion import STABILIZATIONS, learn_motion_model, rollout
+from ..duan.variable_impedance import (
+    ON_UNSTABLE,
+    PAPER_GAMMA,
+    PAPER_K_MAX_NPM,
+    PAPER_K_MIN_NPM,
+    PAPER_LAMBDA_MAX_N2,
+    PAPER_LAMBDA_MIN_N2,
+    PAPER_WINDOW_S,
+    learn_impedance_profile,
+)
+from ..exceptions import InvalidGains, ScenarioError
+from .base import Command, Controller, ControllerContext
+
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+_DEMO_KINDS = {
+    "doll_box": demo_mod.doll_box_teacher,
+    "placement": demo_mod.placement_teacher,
+    "file": demo_mod.load_demonstrations,
+}
+
+
+def _kind_params(kind: str) -> list[str]:
+    fn = _DEMO_KINDS[kind]
+    params = [p for p in inspect.signature(fn).parameters if p not in ("rng", "path")]
+    return (["path"] if kind == "file" else []) + params
+
+
+def build_demonstrations(spec: dict | None, rng: np.random.Generator) -> list[demo_mod.Demonstration]:
+    """Demonstrations from the controller's ``demonstration`` parameter (strict keys).
+
+    ``{kind: doll_box, <doll_box_teacher kwargs>}``, ``{kind: placement, <placement_teacher kwargs>}``
+    or ``{kind: file, path: str | [str, ...], filter_cutoff_hz: float | null}``.
+    """
+    spec = dict(spec or {"kind": "doll_box"})
+    kind = spec.pop("kind", None)
+    if kind not in _DEMO_KINDS:
+        raise ScenarioError(f"expected kind one of {sorted(_DEMO_KINDS)}, got {kind!r}",
+                            key_path="controller.params.demonstration.kind")
+    valid = _kind_params(kind)
+    unknown = sorted(set(spec) - set(valid))
+    if unknown:
+        raise ScenarioError(f"unknown key(s) {unknown} for kind {kind!r}; valid keys: {['kind', *valid]}",
+                            key_path="controller.params.demonstration")
+    if kind == "file":
+        if "path" not in spec:
+            raise ScenarioError("kind 'file' needs path: a .csv/.npz file or a list of them",
+                                key_path="controller.params.demonstration.path")
+        paths = spec.pop("path")
+        paths = [paths] if isinstance(paths, str) else list(paths)
+        out = []
+        for p in paths:
+            out.extend(demo_mod.load_demonstrations(p, **spec))
+        return out
+    result = _DEMO_KINDS[kind](rng, **spec)
+    return result if isinstance(result, list) else [result]
+
+
+class DuanUnified(Controller):
+    """Duan et al.'s unified controller (eq. (4) through eq. (29)); see the module docstring.
+
+    Params (SI units): demonstration (dict, see :func:`build_demonstrations`); seed (ELM weights,
+    teacher noise, constraint points; None = the scenario's generator ``context.rng``); hidden_nodes Ñ;
+    chunk_size (samples per OS-ELM update);
+    ridge λ; weight_scale (input weights/biases U(−a, a) on inputs normalised by input_scale_m);
+    stabilization ("none" | "clf" | "constrained_clf"); window_s w; stiffness_min_npm / _max_npm;
+    lambda_min_n2 / lambda_max_n2 (λ bounds of eq. (16), N²); gamma γ (N·s/m per √(N/m));
+    inertia_kg M (scalar, 3 values or 3×3); alpha_per_s α (None: eq. (25)); on_unstable
+    ("refuse" | "clamp" | "accept"); impedance_demo (index of the demonstration whose forces set
+    K); inertia_term ("feedforward" | "none"); nullspace_damping_nms D_n (N·m·s/rad);
+    start ("current": x_d⁰ = tool position at q0, the paper; "demonstration": the first
+    demonstration's start).
+    """
+
+    reference_space = "cartesian"
+    requires_model = True
+
+    def __init__(self, context: ControllerContext, demonstration: dict | None = None, seed: int | None = None,
+                 hidden_nodes: int = 150, chunk_size: int = 100, ridge: float = 1e-4, weight_scale: float = 2.0,
+                 input_scale_m: float = 0.3, stabilization: str = "constrained_clf",
+                 window_s: float = PAPER_WINDOW_S, stiffness_min_npm: float = PAPER_K_MIN_NPM,
+                 stiffness_max_npm: float = PAPER_K_MAX_NPM, lambda_min_n2: float = PAPER_LAMBDA_MIN_N2,
+                 lambda_max_n2: float = PAPER_LAMBDA_MAX_N2, gamma: float = PAPER_GAMMA,
+                 inertia_kg: float | list = 2.5, alpha_per_s: float | None = None, on_unstable: str = "refuse",
+                 impedance_demo: int = 0, inertia_term: str = "feedforward",
+                 nullspace_damping_nms: float = 2.0, start: str = "current"):
+        super().__init__(context)
+        if context.model is None:
+            raise InvalidGains("duan_unified needs a granted model (gravity and the Jacobian of eq. (29))")
+        if stabilization not in STABILIZATIONS:
+            raise InvalidGains(f"controller.params.stabilization: expected one of {list(STABILIZATIONS)}, "
+                               f"got {stabilization!r}")
+        if on_unstable not in ON_UNSTABLE:
+            raise InvalidGains(f"controller.params.on_unstable: expected one of {list(ON_UNSTABLE)}, "
+                               f"got {on_unstable!r}")
+        if inertia_term not in ("feedforward", "none"):
+            raise InvalidGains(f"controller.params.inertia_term: expected 'feedforward' or 'none', "
+                               f"got {inertia_term!r}")
+        if start not in ("current", "demonstration"):
+            raise InvalidGains(f"controller.params.start: expected 'current' or 'demonstration', got {start!r}")
+        if nullspace_damping_nms < 0:
+            raise InvalidGains(f"controller.params.nullspace_damping_nms must be >= 0, got {nullspace_damping_nms}")
+        # randomness: the explicit seed if given, else the scenario's seeded generator
+        ctx_rng = getattr(context, "rng", None)
+        rng = np.random.default_rng(seed) if seed is not None or ctx_rng is None else ctx_rng
+        teacher_rng, motion_rng = rng.spawn(2)
+
+        # 1. demonstrations
+        self.demonstrations = build_demonstrations(demonstration, teacher_rng)
+        if not 0 <= impedance_demo < len(self.demonstrations):
+            raise InvalidGains(f"controller.params.impedance_demo: expected 0..{len(self.demonstrations) - 1}, "
+                               f"got {impedance_demo}")
+        # 2. impedance profile (eqs. (12)–(20), (25)) and its stability check (refuse / clamp before execution)
+        d_imp = self.demonstrations[impedance_demo]
+        self.profile = learn_impedance_profile(
+            d_imp.t - d_imp.t[0], d_imp.force, window_s=window_s, k_min=stiffness_min_npm,
+            k_max=stiffness_max_npm, lam_min=lambda_min_n2, lam_max=lambda_max_n2, gamma=gamma,
+            inertia=inertia_kg, alpha=alpha_per_s, on_unstable=on_unstable)
+        # 3. motion (OS-ELM, chunk by chunk, in demonstration order)
+        self.motion = learn_motion_model(
+            [(d.position, d.velocity) for d in self.demonstrations], motion_rng, n_hidden=hidden_nodes,
+            chunk_size=chunk_size, ridge=ridge, weight_scale=weight_scale, input_scale=input_scale_m,
+            stabilization=stabilization)
+        self.M = self.profile.inertia
+        self.inertia_term = inertia_term
+        # 5. robot side
+        self.model = context.model.model
+        self.data = context.model.create_data()
+        self.fid = context.model.frame_id(context.tool_frame)
+        self.nv = context.nv
+        self.dn = float(nullspace_damping_nms)
+        pin.forwardKinematics(self.model, self.data, np.asarray(context.q0, dtype=float))
+        x0 = pin.updateFramePlacement(self.model, self.data, self.fid).translation.copy()
+        self.start_position = x0 if start == "current" else self.demonstrations[0].position[0].copy()
+        self.dt = float(context.control_dt_s)
+        n = int(context.n_steps)
+        xd = rollout(self.motion.field, self.start_position, self.dt, n + 1)
+        vd = self.motion.field(xd)
+        ad = np.zeros_like(vd)
+        ad[:-1] = np.diff(vd, axis=0) / self.dt            # ẍ_d = ḟ(x_d) along the path
+        self.desired_position, self.desired_velocity, self.desired_acceleration = xd, vd, ad
+        self._info: dict = {}
+
+    def _index(self, t: float) -> int:
+        return min(max(int(round(t / self.dt)), 0), len(self.desired_position) - 1)
+
+    def step(self, t, q, v, setpoint, wrench):
+        model, data, fid = self.model, self.data, self.fid
+        k = self._index(t)
+        xd, vd, ad = self.desired_position[k], self.desired_velocity[k], self.desired_acceleration[k]
+        K, B, gmax = self.profile.at(t)
+        pin.computeJointJacobians(model, data, q)
+        pin.updateFramePlacements(model, data)
+        x = data.oMf[fid].translation
+        J = pin.getFrameJacobian(model, data, fid, _LWA)[:3]
+        xdot = J @ v
+        F = B @ (vd - xdot) + K @ (xd - x)                 # Duan eq. (4) without the −Mẍ term
+        if self.inertia_term == "feedforward":
+            F += self.M @ ad
+        tau = pin.computeGeneralizedGravity(model, data, q) + J.T @ F   # Duan eq. (29)
+        if self.dn > 0 and self.nv > 3:
+            # null-space damping (addition): −D_n (I − Jᵀ J⁺ᵀ) q̇, J⁺ = Jᵀ(JJᵀ)⁻¹
+            JJt = J @ J.T
+            tau -= self.dn * (v - J.T @ np.linalg.solve(JJt, J @ v))
+        info = self._info
+        info["desired_position"] = xd
+        info["desired_velocity"] = vd
+        info["position_error"] = xd - x
+        info["force_command"] = F
+        info["stiffness"] = K
+        info["damping"] = B
+        info["gamma_max_eig"] = gmax
+        return Command(tau, info)
+
+    def trial_parameters(self) -> dict:
+        p, m = self.profile, self.motion
+        k_eig = np.linalg.eigvalsh(p.stiffness)
+        return {
+            "alpha_per_s": p.alpha, "gamma_max_eig_max": float(p.report.gamma_max_eig.max()),
+            "stable": p.report.passed, "n_clamped": p.n_clamped,
+            "stiffness_min_npm": float(k_eig.min()), "stiffness_max_npm": float(k_eig.max()),
+            "target_m": m.target.tolist(), "stabilization": m.stabilization,
+            **{f"motion_{key}": val for key, val in m.stats.items()},
+            "n_demonstrations": len(self.demonstrations),
+        }
+
+
+from ..registry import register  # noqa: E402
+
+register("controller", "duan_unified")(DuanUnified)

@@ -1,0 +1,1 @@
+"""Duan et al.: sequential learning from demonstration of motion (OS-ELM DS) and variable impedance."""

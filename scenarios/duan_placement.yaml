@@ -1,0 +1,36 @@
+# Duan et al. 5.1, placing a tennis ball: 4 kinesthetic demonstrations (simulated teacher, no
+# force) to the same target, an OS-ELM motion model learned chunk by chunk, reproduced on the
+# WAM from an unseen start (one of the 12 of benchmarks/duan_reproduction.py). No teaching force:
+# the stiffness stays at K_min = 150 N/m everywhere.
+name: duan_placement
+description: Duan et al. 5.1, tennis-ball placement from an unseen start on the 4-DoF WAM
+seed: 0
+robot:
+  name: wam_4dof
+  tool_frame: tool
+  q0: [0.31461931720159975, 0.8559801919263555, 0.18661333034275895, 1.959732149073886]  # tool at (0.544, 0.252, 0.014) m
+plant:
+  torque_limits: urdf
+environment:
+  kind: free
+reference:
+  kind: constant
+  space: cartesian
+  position: current     # placeholder; the controller's own x_d is in info/desired_position
+controller:
+  type: duan_unified
+  model: nominal
+  params:
+    demonstration:
+      kind: placement
+      n_demos: 4
+      target_spread_m: 0.001   # the teacher's final points scatter by 1 mm
+    hidden_nodes: 150
+    stabilization: constrained_clf
+simulation:
+  duration_s: 10.0
+  physics_dt_s: 0.001
+  control_dt_s: 0.001
+outputs:
+  plots: true
+  viewer: false
