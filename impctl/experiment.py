@@ -21,7 +21,7 @@ import numpy as np
 from . import __version__
 from . import metrics as M
 from .learning.runner import run_trials
-from .scenario import Experiment, Scenario, build, make_stop_rule
+from .scenario import Experiment, Scenario, make_stop_rule, take_prebuilt
 from .trajectory import Trajectory, _json_default, atomic_write_text, save_trajectories
 
 
@@ -107,7 +107,7 @@ def run_scenario(
     should_stop: Callable[[], bool] = lambda: False,
 ) -> RunResult:
     """Build and run ``scenario``; write results to ``out_dir`` when given."""
-    exp = build(scenario)
+    exp = take_prebuilt(scenario)
     outputs = scenario.resolved["outputs"]
     viewer = outputs["viewer"] if viewer is None else viewer
     plots = outputs["plots"] if plots is None else plots

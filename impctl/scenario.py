@@ -407,7 +407,9 @@ def validate(raw: dict, *, file: str, base_dir: Path) -> Scenario:
 
     scenario = Scenario(file=file, resolved=top, base_dir=base_dir)
     # Build once now: constructor-level checks (gains SPD, reference shapes, frames) surface here.
-    build(scenario, _robot=robot)
+    # The (never run) result is kept for the first run_scenario, so expensive constructors
+    # (a controller that learns from demonstrations) do not run twice.
+    object.__setattr__(scenario, "_prebuilt", build(scenario, _robot=robot))
     return scenario
 
 
@@ -611,6 +613,12 @@ def _perturb(robot: RobotModel, p: dict, name: str) -> RobotModel:
         inertia_scale=np.asarray(p["inertia_scale"]),
         name=name,
     )
+
+
+def take_prebuilt(scenario: Scenario) -> Experiment:
+    """The experiment built during validation (once), else a fresh :func:`build`."""
+    exp = scenario.__dict__.pop("_prebuilt", None)
+    return exp if exp is not None else build(scenario)
 
 
 def build(scenario: Scenario, *, _robot: RobotModel | None = None) -> Experiment:
