@@ -23,8 +23,9 @@ browser:
 	  else echo "note: chromium/chromedriver missing and not root: the browser test will be skipped"; fi; \
 	fi
 
+# single-threaded BLAS: the suite's matrices are small, and threads thrash on 2 cores
 test: $(STAMP) browser
-	$(BIN)/python -m pytest
+	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m pytest
 
 lint: $(STAMP)
 	$(BIN)/ruff check impctl tests benchmarks

@@ -43,7 +43,13 @@ class _Progress:
 
 def _cmd_run(args) -> int:
     from .experiment import run_scenario
-    from .scenario import load_scenario
+    from .scenario import is_identification_scenario, load_scenario
+
+    if is_identification_scenario(args.scenario):
+        if args.set:
+            raise ImpctlError("--set is not supported for identification scenarios; edit the file")
+        args.source = args.scenario
+        return _cmd_identify(args)
 
     scenario = load_scenario(args.scenario, args.set or [], seed=args.seed)
     out = Path(args.out) if args.out else Path("results") / scenario.name

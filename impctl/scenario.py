@@ -295,11 +295,26 @@ def load_scenario(name_or_path: str | Path, overrides: list[str] = (), seed: int
         raise ScenarioError(f"cannot read the file: {exc.strerror}", file=file) from None
     if not isinstance(raw, dict):
         raise ScenarioError(f"expected a mapping at the top level, got {_describe(raw)}", file=file)
+    if "identification" in raw:
+        raise ScenarioError(
+            "this is an identification scenario (it has an 'identification' section): "
+            f"run it with: impctl identify {file}",
+            file=file,
+        )
     for assignment in overrides:
         apply_override(raw, assignment, file)
     if seed is not None:
         raw["seed"] = seed
     return validate(raw, file=file, base_dir=path.parent)
+
+
+def is_identification_scenario(name_or_path: str | Path) -> bool:
+    """True for a scenario with an ``identification`` section (run by ``impctl identify``)."""
+    try:
+        raw = yaml.safe_load(resolve_scenario_path(str(name_or_path)).read_text())
+    except (yaml.YAMLError, OSError, ScenarioError):
+        return False
+    return isinstance(raw, dict) and "identification" in raw
 
 
 def validate(raw: dict, *, file: str, base_dir: Path) -> Scenario:

@@ -129,6 +129,18 @@ def test_set_overrides_go_through_validation(capsys):
     assert s.resolved["plant"]["sensors"]["force_noise_n"] == 0.0
 
 
+def test_identification_scenarios_point_to_identify(capsys):
+    path = bundled_scenarios()["ur10_identification"]
+    assert cli_error(["validate", str(path)], capsys) == (
+        f"impctl: error: {path}: this is an identification scenario (it has an 'identification' section): "
+        f"run it with: impctl identify {path}"
+    )
+    missing = "identified:/nonexistent/model.yaml"
+    assert cli_error(["validate", str(QUICKSTART), "--set", f"controller.model={missing}"], capsys) == (
+        f"impctl: error: {QUICKSTART}: controller.model: identified model file not found: /nonexistent/model.yaml"
+    )
+
+
 def test_environment_point_rules(tmp_path):
     f = write_variant(tmp_path, lambda r: r["environment"].update(point_m=[0, 0, 0]))
     with pytest.raises(ScenarioError, match="give exactly one of point_m"):
@@ -186,6 +198,31 @@ def test_every_bundled_scenario_runs(name, tmp_path):
     """Each bundled scenario validates and runs (learning runs: 2 trials here; full runs in benchmarks/)."""
     overrides = []
     raw = yaml.safe_load(bundled_scenarios()[name].read_text())
+    if "identification" in raw:
+        from impctl.identification import identify_from_source
+
+        summary = identify_from_source(bundled_scenarios()[name], tmp_path)
+        assert summary["n_base_parameters"] > 0
+        # the identified model, granted to the quickstart's controller on the SAME true plant
+        # (armature, perturbed masses, CoMs and inertias, friction) presses with the 10 N that
+        # the nominal URDF model misses; the identified friction is compensated too
+        plant = raw["plant"]["perturbation"]
+        same_plant = [
+            f"robot.armature_kgm2={raw['robot']['armature_kgm2']}",
+            f"plant.perturbation.mass_scale={plant['mass_scale']}",
+            f"plant.perturbation.com_offset_m={plant['com_offset_m']}",
+            f"plant.perturbation.inertia_scale={plant['inertia_scale']}",
+            f"plant.friction={raw['plant']['friction']}",
+        ]
+        forces = {}
+        for model in (f"identified:{tmp_path / 'model.yaml'}", "nominal"):
+            s = load_scenario(QUICKSTART, [*same_plant, f"controller.model={model}"])
+            result = run_scenario(s, None, viewer=False, plots=False)
+            assert result.summary["status"] == "ok"
+            forces[model.split(":")[0]] = result.summary["metrics"]["force_final_n"]
+        assert forces["identified"] == pytest.approx(10.0, rel=0.03), forces
+        assert abs(forces["nominal"] - 10.0) > 3 * abs(forces["identified"] - 10.0), forces
+        return
     if raw.get("learner"):
         overrides.append("learner.trials=2")
     result = run_scenario(

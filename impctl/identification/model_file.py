@@ -1,0 +1,216 @@
+"""Identified-model files: what a scenario grants a controller with ``model: identified:PATH``.
+
+Base parameters alone do not define a rigid-body model, so the file carries a FULL standard
+parameter vector that reproduces the identified base parameters (K π = β̂):
+
+* ``physically_consistent_fit`` / ``roveda_mass_com_fit``: the standard vector of that fit
+  (its own base parameters are K π exactly);
+* ``min_norm_correction`` (after OLS / WLS / exponential fits): π = π_nom + K⁺(β̂ − K π_nom), the
+  nominal model plus the smallest correction (Euclidean norm, SI units) that reproduces β̂;
+  directions the data cannot see keep their nominal values. The file says per body whether the
+  result is physically consistent (m > 0, pseudo-inertia positive definite).
+
+Format (YAML, version 1)::
+
+    format: impctl-identified-model
+    version: 1
+    robot: ur10                       # RobotModel.name of the kinematics
+    joint_names: [...]
+    parameter_order: [m, mx, my, mz, Ixx, Ixy, Iyy, Ixz, Iyz, Izz]
+    parameter_units: [kg, kg·m, kg·m, kg·m, kg·m², ...]
+    inertia_reference: <text>         # about the joint-frame origin, joint-frame axes
+    standard_parameters_method: min_norm_correction | physically_consistent_fit | roveda_mass_com_fit
+    bodies:                           # one per joint, in joint order
+      - {joint: shoulder_pan_joint, parameters: [10 numbers], mass_kg: .., com_m: [..],
+         physically_consistent: true}
+    armature_kgm2: [n numbers]        # reflected rotor inertia (Pinocchio model.armature)
+    friction: {kind: viscous_coulomb, viscous: [..], coulomb: [..], offset: [..],
+               smoothing_velocity: 0.01} | {kind: exponential, eta1..eta4, ...} | null
+    base_parameters: [{name, value, unit}, ...]           # informational
+    base_parameters_max_deviation: <float>                # max |K π − β̂| of the file's π
+    identification: {method, rank, condition_number, residual_rms_nm, n_samples, source}
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import yaml
+
+from ..exceptions import ModelError
+from ..friction import FrictionModel, friction_from_config
+from ..model import RobotModel
+from ..trajectory import atomic_write_text
+from .least_squares import is_physically_consistent
+from .regressor import INERTIAL_FIELDS, INERTIAL_UNITS
+from .result import IdentificationResult, friction_to_dict
+
+__all__ = [
+    "FORMAT",
+    "VERSION",
+    "full_standard_parameters",
+    "write_model_file",
+    "load_identified_model",
+    "model_from_result",
+]
+
+FORMAT = "impctl-identified-model"
+VERSION = 1
+_METHOD_NAMES = {
+    "physically_consistent": "physically_consistent_fit",
+    "roveda_mass_com": "roveda_mass_com_fit",
+}
+
+
+def full_standard_parameters(result: IdentificationResult, nominal: RobotModel) -> tuple[np.ndarray, str]:
+    """(π (P,), method name): a full standard vector of the result's layout with K π = β̂."""
+    layout = result.structure.layout
+    K = result.structure.K
+    if result.standard_params is not None:
+        return np.array(result.standard_params), _METHOD_NAMES.get(result.method, result.method + "_fit")
+    pi_nom = layout.parameter_vector(nominal, None)
+    delta, *_ = np.linalg.lstsq(K, result.base_params - K @ pi_nom, rcond=None)
+    return pi_nom + delta, "min_norm_correction"
+
+
+def model_from_result(result: IdentificationResult, nominal: RobotModel) -> tuple[RobotModel, FrictionModel | None]:
+    """The identified model (nominal kinematics, identified inertias and armature) and friction."""
+    pi, _ = full_standard_parameters(result, nominal)
+    layout = result.structure.layout
+    n = layout.n_joints
+    robot = nominal.with_inertial_parameters(pi[: 10 * n])
+    armature = pi[layout.armature_slice] if layout.armature else np.zeros(n)
+    robot = _with_armature(robot, armature)
+    return robot, result.friction_model()
+
+
+def _with_armature(robot: RobotModel, armature: np.ndarray) -> RobotModel:
+    m = pin.Model(robot.model)
+    m.armature = np.asarray(armature, dtype=float)
+    return dataclasses.replace(robot, model=m)
+
+
+def write_model_file(path: str | Path, result: IdentificationResult, nominal: RobotModel, *, source: str = "") -> dict:
+    """Write the model file (YAML) and return its content as a dict."""
+    layout = result.structure.layout
+    n = layout.n_joints
+    pi, method = full_standard_parameters(result, nominal)
+    deviation = float(np.max(np.abs(result.structure.K @ pi - result.base_params))) if result.base_params.size else 0.0
+    bodies = []
+    for j, name in enumerate(nominal.joint_names):
+        p = pi[10 * j : 10 * j + 10]
+        m = float(p[0])
+        bodies.append(
+            {
+                "joint": name,
+                "parameters": [float(x) for x in p],
+                "mass_kg": m,
+                "com_m": [float(x / m) for x in p[1:4]] if m > 0 else None,
+                "physically_consistent": is_physically_consistent(p),
+            }
+        )
+    fr = result.friction_model()
+    doc = {
+        "format": FORMAT,
+        "version": VERSION,
+        "robot": nominal.name,
+        "joint_names": list(nominal.joint_names),
+        "parameter_order": list(INERTIAL_FIELDS),
+        "parameter_units": list(INERTIAL_UNITS),
+        "inertia_reference": "inertia about the joint-frame origin in joint-frame axes "
+        "(Pinocchio Inertia.toDynamicParameters); m·c is the first moment",
+        "standard_parameters_method": method,
+        "bodies": bodies,
+        "armature_kgm2": [float(x) for x in (pi[layout.armature_slice] if layout.armature else np.zeros(n))],
+        "friction": None if fr is None else friction_to_dict(fr),
+        "base_parameters": [
+            {"name": nm, "value": float(v), "unit": u}
+            for nm, v, u in zip(result.structure.names, result.base_params, result.structure.units, strict=True)
+        ],
+        "base_parameters_max_deviation": deviation,
+        "identification": {
+            "method": result.method,
+            "rank": int(result.rank),
+            "condition_number": float(result.condition_number),
+            "residual_rms_nm": float(result.residual_rms),
+            "n_samples": int(result.n_samples),
+            "source": source,
+        },
+    }
+    atomic_write_text(Path(path), yaml.safe_dump(doc, sort_keys=False, allow_unicode=True))
+    return doc
+
+
+def load_identified_model(path: str | Path, nominal_robot: RobotModel) -> tuple[RobotModel, FrictionModel | None]:
+    """Read a model file: (the nominal robot with the file's inertias and armature, friction or None).
+
+    Raises ModelError when the file is missing, malformed, or made for another robot (name, joint
+    names or joint count differ from ``nominal_robot``).
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise ModelError(f"identified model file {str(path)!r} does not exist")
+    try:
+        doc = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as exc:
+        raise ModelError(f"{path}: not valid YAML ({exc})") from None
+    if not isinstance(doc, dict) or doc.get("format") != FORMAT:
+        raise ModelError(
+            f"{path}: expected an impctl identified-model file (format: {FORMAT}), "
+            f"got format {doc.get('format') if isinstance(doc, dict) else type(doc).__name__!r}"
+        )
+    if doc.get("version") != VERSION:
+        raise ModelError(f"{path}: expected version {VERSION}, got {doc.get('version')!r}")
+    if doc.get("robot") != nominal_robot.name:
+        raise ModelError(
+            f"{path}: the model was identified for robot {doc.get('robot')!r}, "
+            f"but the scenario's robot is {nominal_robot.name!r}"
+        )
+    names = doc.get("joint_names")
+    if names != list(nominal_robot.joint_names):
+        raise ModelError(f"{path}: joint names {names} differ from the robot's {nominal_robot.joint_names}")
+    n = len(names)
+    bodies = doc.get("bodies")
+    if not isinstance(bodies, list) or len(bodies) != n:
+        raise ModelError(f"{path}: expected 'bodies' with {n} entries (one per joint), got {bodies!r:.80}")
+    params = []
+    for j, body in enumerate(bodies):
+        p = body.get("parameters") if isinstance(body, dict) else None
+        if not isinstance(p, list) or len(p) != 10:
+            raise ModelError(
+                f"{path}: bodies[{j}].parameters must be 10 numbers ({', '.join(INERTIAL_FIELDS)}), got {p!r}"
+            )
+        try:
+            params.append(np.array(p, dtype=float))
+        except (TypeError, ValueError):
+            raise ModelError(f"{path}: bodies[{j}].parameters must be numbers, got {p!r}") from None
+    pi = np.concatenate(params)
+    if not np.all(np.isfinite(pi)):
+        raise ModelError(f"{path}: inertial parameters must be finite")
+    for j in range(n):
+        if not pi[10 * j] > 0:
+            raise ModelError(f"{path}: body {j} ({names[j]}) has mass {pi[10 * j]} kg; a model needs positive masses")
+    robot = nominal_robot.with_inertial_parameters(pi)
+    arm = doc.get("armature_kgm2")
+    if arm is not None:
+        try:
+            arm = np.array(arm, dtype=float)
+        except (TypeError, ValueError):
+            raise ModelError(f"{path}: armature_kgm2 must be {n} numbers, got {arm!r}") from None
+        if arm.shape != (n,) or not np.all(np.isfinite(arm)) or np.any(arm < 0):
+            raise ModelError(f"{path}: armature_kgm2 must be {n} numbers >= 0 kg·m², got {arm.tolist()}")
+        robot = _with_armature(robot, arm)
+    fr_doc = doc.get("friction")
+    friction = None
+    if fr_doc is not None:
+        if not isinstance(fr_doc, dict) or "kind" not in fr_doc:
+            raise ModelError(f"{path}: friction must be null or a mapping with a 'kind', got {fr_doc!r}")
+        params_fr = {k: v for k, v in fr_doc.items() if k != "kind"}
+        try:
+            friction = friction_from_config(fr_doc["kind"], n, params_fr)
+        except Exception as exc:  # ImpctlError from the friction module
+            raise ModelError(f"{path}: friction: {exc}") from None
+    return robot, friction
