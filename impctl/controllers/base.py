@@ -75,6 +75,14 @@ class Controller(ABC):
     def step(self, t: float, q: np.ndarray, v: np.ndarray, setpoint, wrench: np.ndarray) -> Command:
         """Torques for measured (q rad, v rad/s), setpoint (position, velocity, acceleration), wrench."""
 
+    def constant_info(self) -> dict:
+        """Logged quantities that stay constant over a trial (e.g. fixed stiffness matrices).
+
+        Read once after :meth:`reset` and recorded like ``info`` (one row per sample), without
+        a per-step copy in the hot loop.
+        """
+        return {}
+
     def trial_parameters(self) -> dict:
         """Parameters a learner may read between trials (logged in summary.json)."""
         return {}

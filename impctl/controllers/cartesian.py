@@ -180,11 +180,11 @@ class CartesianImpedance(Controller):
         tau = pin.rnea(model, data, q, v, gamma) - Js.T.dot(hs)
         if self.friction is not None:
             tau += self.friction.torque(v)
-        info = self._info
-        info["pose_error"] = z[6:12]
-        info["stiffness"] = self._K_xyz
-        info["damping"] = self._D_xyz
-        return Command(tau, info)
+        self._info["pose_error"] = z[6:12]
+        return Command(tau, self._info)
+
+    def constant_info(self) -> dict:
+        return {"stiffness": self._K_xyz, "damping": self._D_xyz}
 
     def trial_parameters(self):
         return {"stiffness_diag": np.diag(self.K).tolist(), "damping_diag": np.diag(self.D).tolist()}

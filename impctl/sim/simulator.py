@@ -104,6 +104,7 @@ class Simulator:
         self.joint_sensor.reset(rng, n_steps)
         self.force_sensor.reset(rng, n_steps)
         controller.reset()
+        constant_info = {key: np.array(value, dtype=float) for key, value in controller.constant_info().items()}
 
         log_t = np.arange(n_steps) * self.control_dt
         # the reference is sampled for the whole trial at once (it is a function of time only)
@@ -216,7 +217,10 @@ class Simulator:
             tool_position=log_pos[:n],
             tool_rotation=log_rot[:n],
             env_state=log_env[:n],
-            info={key: val[:n] for key, val in info_logs.items()},
+            info={
+                **{key: np.repeat(val[None], n, axis=0) for key, val in constant_info.items()},
+                **{key: val[:n] for key, val in info_logs.items()},
+            },
             status=status,
             message=message,
             metadata={
