@@ -14,12 +14,12 @@ robustness filter of discrete-time ILC. The controller must offer ``set_feedforw
 from __future__ import annotations
 
 import numpy as np
-from scipy.signal import butter, filtfilt
 
 from ..controllers.gains import gain_matrix
 from ..exceptions import ImpctlError
 from ..registry import register
 from .base import Learner, LearnerContext
+from .qfilter import QFilter, shift_lead
 
 
 @register("learner", "p_ilc")
@@ -45,15 +45,7 @@ class PTypeILC(Learner):
         self.lead = int(lead_steps)
         self.tau_ff = np.zeros((context.n_steps, n))
         self._last_good = self.tau_ff.copy()
-        self.filter = None
-        if q_filter_cutoff_hz is not None:
-            nyquist = 0.5 / context.control_dt_s
-            if not 0 < q_filter_cutoff_hz < nyquist:
-                raise ImpctlError(
-                    f"learner.params.q_filter_cutoff_hz must be in (0, {nyquist:g}) Hz, got {q_filter_cutoff_hz}"
-                )
-            self.filter = butter(int(q_filter_order), q_filter_cutoff_hz / nyquist)
-        self.best = None
+        self.q_filter = QFilter(q_filter_cutoff_hz, q_filter_order, context.control_dt_s)
 
     def prepare(self, controller, k: int) -> None:
         if not hasattr(controller, "set_feedforward"):
@@ -71,12 +63,8 @@ class PTypeILC(Learner):
             return {"ilc_update_norm_nm": 0.0, "ilc_gain_scale_halved": True}
         e = trajectory.desired_position - trajectory.q
         ed = trajectory.desired_velocity - trajectory.v
-        shifted_e = np.vstack([e[self.lead :], np.repeat(e[-1:], self.lead, axis=0)])[:n]
-        shifted_ed = np.vstack([ed[self.lead :], np.repeat(ed[-1:], self.lead, axis=0)])[:n]
-        update = shifted_e @ self.Lp.T + shifted_ed @ self.Ld.T
-        new = self.tau_ff + update
-        if self.filter is not None and n > 3 * (len(self.filter[0]) + 1):
-            new = filtfilt(*self.filter, new, axis=0)
+        update = shift_lead(e, self.lead)[:n] @ self.Lp.T + shift_lead(ed, self.lead)[:n] @ self.Ld.T
+        new = self.q_filter(self.tau_ff + update)
         self._last_good = self.tau_ff.copy()
         self.tau_ff = new
         return {"ilc_update_norm_nm": float(np.sqrt(np.mean(np.sum(update**2, axis=1))))}

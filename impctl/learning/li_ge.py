@@ -31,7 +31,6 @@ size of the learned switching gains.
 from __future__ import annotations
 
 import numpy as np
-from scipy.signal import butter, filtfilt
 
 from ..controllers.li_ge import (
     LiGeHighGainBaseline,
@@ -43,6 +42,7 @@ from ..exceptions import ImpctlError
 from ..metrics import torque_total_variation
 from ..registry import register
 from .base import Learner, LearnerContext
+from .qfilter import QFilter, shift_lead
 
 
 def _row_gain_inverse(value, n: int, label: str) -> np.ndarray:
@@ -57,13 +57,6 @@ def _row_gain_inverse(value, n: int, label: str) -> np.ndarray:
             f"{label}: expected a positive scalar, {n} positive values or a diagonal {n}x{n}, got {value!r}"
         )
     return 1.0 / arr
-
-
-def _shift(a: np.ndarray, lead: int) -> np.ndarray:
-    """a(t_{i+ℓ}) on the grid, the last sample held beyond the end."""
-    if lead == 0:
-        return a
-    return np.concatenate([a[lead:], np.repeat(a[-1:], lead, axis=0)], axis=0)
 
 
 def li_ge_trial_metrics(trajectory) -> dict:
@@ -115,17 +108,7 @@ class _LiGeLearnerBase(Learner):
             )
         self.law = law
         self.lead = int(lead_steps)
-        self.filter = None
-        if q_filter_cutoff_hz is not None:
-            nyquist = 0.5 / context.control_dt_s
-            if not 0 < q_filter_cutoff_hz < nyquist:
-                raise ImpctlError(
-                    f"learner.params.q_filter_cutoff_hz must be in (0, {nyquist:g}) Hz, got "
-                    f"{q_filter_cutoff_hz}"
-                )
-            if int(q_filter_order) < 1:
-                raise ImpctlError(f"learner.params.q_filter_order must be >= 1, got {q_filter_order}")
-            self.filter = butter(int(q_filter_order), q_filter_cutoff_hz / nyquist)
+        self._q = QFilter(q_filter_cutoff_hz, q_filter_order, context.control_dt_s)
         self.profiles: dict[str, np.ndarray] | None = None
         self._controller = None
         self._history: list[dict] = []
@@ -138,13 +121,7 @@ class _LiGeLearnerBase(Learner):
             )
 
     def _q_filter(self, profile: np.ndarray) -> np.ndarray:
-        if self.filter is None:
-            return profile
-        b, a = self.filter
-        if len(profile) <= 3 * max(len(a), len(b)):
-            return profile
-        flat = profile.reshape(len(profile), -1)
-        return filtfilt(b, a, flat, axis=0).reshape(profile.shape)
+        return self._q(profile)
 
     def _configure(self, controller) -> None:
         raise NotImplementedError
@@ -263,8 +240,8 @@ class LiGeNNLearner(_LiGeLearnerBase):
 
     def _increments(self, controller) -> dict[str, np.ndarray]:
         r = controller.records
-        zbar = _shift(r["zbar"], self.lead)
-        sw = _shift(r["switch"], self.lead)
+        zbar = shift_lead(r["zbar"], self.lead)
+        sw = shift_lead(r["switch"], self.lead)
         scale = None
         b_scale = 1.0
         if self.gain_bound is not None:
@@ -343,7 +320,7 @@ class LiGeHighGainLearner(_LiGeLearnerBase):
 
     def _increments(self, controller) -> dict[str, np.ndarray]:
         r = controller.records
-        zbar = _shift(r["zbar"], self.lead)
+        zbar = shift_lead(r["zbar"], self.lead)
         return {"bounds": (self.rate * np.abs(zbar))[:, :, None] * r["psi"][:, None, :]}
 
     def _learned_sizes(self) -> dict:
