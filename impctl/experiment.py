@@ -49,6 +49,8 @@ def trial_metrics(traj: Trajectory, task: dict) -> dict:
         track = M.position_tracking(traj.desired_position, traj.q)
         out["joint_error_rms_rad"], out["joint_error_max_rad"] = track["rms"], track["max"]
     out["torque_total_variation_nm"] = M.torque_total_variation(traj.tau)
+    if traj.metadata.get("controller_parameters"):
+        out["controller"] = traj.metadata["controller_parameters"]
     force = traj.wrench_true[:, :3]
     if np.any(force):
         axis = np.asarray(task["force_axis"], dtype=float)
@@ -120,7 +122,7 @@ def run_scenario(
 
     def run_trial(k, rng, trial_rng):
         scale = _env_scale(exp, trial_rng)
-        return exp.simulator.run(
+        traj = exp.simulator.run(
             exp.controller,
             exp.reference,
             exp.q0,
@@ -130,6 +132,10 @@ def run_scenario(
             env_stiffness_scale=scale,
             metadata={**meta, "trial": k, "env_stiffness_scale": scale},
         )
+        params = exp.controller.trial_parameters()
+        if params:
+            traj.metadata["controller_parameters"] = params
+        return traj
 
     result = RunResult(summary={}, out_dir=out_dir)
     if exp.learner is None:
@@ -197,19 +203,14 @@ def run_scenario(
 
 
 def _plots(out_dir: Path, result: RunResult) -> list[Path]:
-    try:
-        from .viz.plots import write_plots
-    except ImportError:
-        from ._basic_plots import write_basic_plots as write_plots
+    from .viz.plots import write_plots  # matplotlib: imported only when plots are written
+
     return list(write_plots(out_dir, result.summary, result.trajectories))
 
 
 def _viewer(out_dir: Path, exp: Experiment, result: RunResult) -> list[Path]:
-    try:
-        from .viz.viewer import write_viewer_html
-    except ImportError:
-        return []
     from .viewing import environment_for_viewer, trial_labels
+    from .viz.viewer import write_viewer_html  # meshcat: imported only when a page is written
 
     resolved = exp.scenario.resolved
     path = write_viewer_html(

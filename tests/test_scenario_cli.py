@@ -230,3 +230,31 @@ def test_every_bundled_scenario_runs(name, tmp_path):
     )
     assert result.summary["status"] in ("ok", "stopped"), result.summary.get("message")
     assert (tmp_path / "summary.json").is_file()
+
+
+def test_ctrl_c_stops_after_the_current_trial_and_keeps_results(tmp_path):
+    """SIGINT during a learning run: status 'stopped', finished trials kept, exit 0."""
+    import signal
+    import time
+
+    out = tmp_path / "run"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "impctl.cli", "run", "planar2dof_ilc", "--out", str(out), "--no-viewer",
+         "--set", "learner.trials=400", "--set", "outputs.plots=false"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )
+    summary_path = out / "summary.json"
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline:
+        if summary_path.is_file() and len(json.loads(summary_path.read_text())["trials"]) >= 2:
+            break
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGINT)
+    stdout, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 0, stderr
+    assert "stopping after the current trial" in stderr
+    summary = json.loads(summary_path.read_text())
+    assert summary["status"] == "stopped"
+    assert 2 <= len(summary["trials"]) < 400
+    assert summary["metrics"]["stop_reason"].startswith("interrupted after trial")
+    assert (out / "trajectory.npz").is_file()
