@@ -23,6 +23,7 @@ class _Progress:
     def __init__(self, stream=sys.stderr):
         self.stream = stream
         self.t0 = time.perf_counter()
+        self.open_line = False
 
     def __call__(self, k: int, total: int, record: dict) -> None:
         width = 24
@@ -32,13 +33,17 @@ class _Progress:
         self.stream.write(
             f"\r[{'#' * done}{'.' * (width - done)}] trial {k}/{total} {status} {elapsed:6.1f} s"
         )
-        if k >= total:
+        self.open_line = k < total
+        if not self.open_line:
             self.stream.write("\n")
         self.stream.flush()
 
     def finish(self):
-        self.stream.write("\n")
-        self.stream.flush()
+        """End the bar's line when the run stopped before its last trial."""
+        if self.open_line:
+            self.stream.write("\n")
+            self.stream.flush()
+            self.open_line = False
 
 
 def _cmd_run(args) -> int:
@@ -73,6 +78,8 @@ def _cmd_run(args) -> int:
         )
     finally:
         signal.signal(signal.SIGINT, previous)
+        if progress is not None:
+            progress.finish()
     summary = result.summary
     print(f"status: {summary['status']}")
     metrics = summary["metrics"]
