@@ -30,6 +30,11 @@ class _Progress:
         done = int(width * k / max(total, 1))
         elapsed = time.perf_counter() - self.t0
         status = record.get("status", "")
+        if not getattr(self.stream, "isatty", lambda: False)():
+            # not a terminal (a log file, CI): one plain line per trial
+            self.stream.write(f"trial {k}/{total} {status} {elapsed:.1f} s\n")
+            self.stream.flush()
+            return
         self.stream.write(
             f"\r[{'#' * done}{'.' * (width - done)}] trial {k}/{total} {status} {elapsed:6.1f} s"
         )
