@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 from scipy.signal import find_peaks
 
+from impctl._checks import finite_float
 from impctl.exceptions import ImpctlError
 
 __all__ = [
@@ -84,20 +85,10 @@ def _time(owner: str, t: Any, n: int) -> np.ndarray:
     return arr
 
 
-def _float(owner: str, name: str, value: Any) -> float:
-    try:
-        out = float(value)
-    except (TypeError, ValueError) as exc:
-        raise ImpctlError(f"{owner}: {name} must be a number, got {value!r}") from exc
-    if not math.isfinite(out):
-        raise ImpctlError(f"{owner}: {name} must be finite, got {out}")
-    return out
-
-
 def _step_size(owner: str, signal: np.ndarray, target: Any, initial: Any) -> tuple[float, float, float]:
     """(target, initial, target − initial) for a scalar step response; the step must be non-zero."""
-    target_f = _float(owner, "target", target)
-    initial_f = float(signal[0]) if initial is None else _float(owner, "initial", initial)
+    target_f = finite_float(owner, "target", target)
+    initial_f = float(signal[0]) if initial is None else finite_float(owner, "initial", initial)
     step = target_f - initial_f
     if step == 0.0:
         raise ImpctlError(
@@ -165,7 +156,7 @@ def force_rms_error(t: Any, force: Any, force_desired: Any, t_start: float = 0.0
         raise ImpctlError(
             f"{owner}: expected force_desired to be a scalar or of shape {f.shape} like force, got {fd.shape}"
         )
-    t_start = _float(owner, "t_start", t_start)
+    t_start = finite_float(owner, "t_start", t_start)
     mask = tt >= t_start
     if not np.any(mask):
         raise ImpctlError(
@@ -199,7 +190,7 @@ def steady_state_error(t: Any, signal: Any, target: Any, window: float = 0.1) ->
     if y.ndim not in (1, 2) or y.shape[0] == 0:
         raise ImpctlError(f"{owner}: expected signal of shape (N,) or (N, d) with N >= 1, got {y.shape}")
     tt = _time(owner, t, y.shape[0])
-    window = _float(owner, "window", window)
+    window = finite_float(owner, "window", window)
     if window <= 0.0:
         raise ImpctlError(f"{owner}: window must be > 0 s, got {window}")
     tgt = _array(owner, "target", target)
@@ -257,7 +248,7 @@ def settling_time(
     y = _signal_1d(owner, "signal", signal)
     tt = _time(owner, t, y.size)
     target_f, _, step = _step_size(owner, y, target, initial)
-    band = _float(owner, "band", band)
+    band = finite_float(owner, "band", band)
     if band <= 0.0:
         raise ImpctlError(f"{owner}: band must be > 0 (a fraction of the step), got {band}")
     outside = np.abs(y - target_f) > band * abs(step)
@@ -293,8 +284,8 @@ def rise_time(
     y = _signal_1d(owner, "signal", signal)
     tt = _time(owner, t, y.size)
     _, initial_f, step = _step_size(owner, y, target, initial)
-    low = _float(owner, "low", low)
-    high = _float(owner, "high", high)
+    low = finite_float(owner, "low", low)
+    high = finite_float(owner, "high", high)
     if not 0.0 <= low < high:
         raise ImpctlError(f"{owner}: expected 0 <= low < high, got low={low} and high={high}")
     progress = (y - initial_f) / step  # 0 at y_0, 1 at target
@@ -445,6 +436,6 @@ def find_peaks_above(t: Any, signal: Any, level: float) -> tuple[np.ndarray, np.
     owner = "find_peaks_above"
     y = _signal_1d(owner, "signal", signal)
     tt = _time(owner, t, y.size)
-    level = _float(owner, "level", level)
+    level = finite_float(owner, "level", level)
     idx, _ = find_peaks(y, height=level)
     return tt[idx].copy(), y[idx].copy()

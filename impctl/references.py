@@ -34,6 +34,7 @@ from typing import Any
 
 import numpy as np
 
+from impctl._checks import finite_float
 from impctl.exceptions import ImpctlError
 
 __all__ = [
@@ -92,19 +93,6 @@ def _vector(owner: str, name: str, value: Any) -> np.ndarray:
     if not np.all(np.isfinite(arr)):
         raise ImpctlError(f"{owner}: {name} must be finite, got {arr.tolist()}")
     return arr
-
-
-def _scalar(owner: str, name: str, value: Any, *, positive: bool = False) -> float:
-    """``value`` as a finite float (strictly positive if ``positive``); ImpctlError otherwise."""
-    try:
-        out = float(value)
-    except (TypeError, ValueError) as exc:
-        raise ImpctlError(f"{owner}: {name} must be a number, got {value!r}") from exc
-    if not math.isfinite(out):
-        raise ImpctlError(f"{owner}: {name} must be finite, got {out}")
-    if positive and out <= 0.0:
-        raise ImpctlError(f"{owner}: {name} must be > 0 s, got {out}")
-    return out
 
 
 def _space(owner: str, space: Any, dim: int) -> str:
@@ -237,8 +225,8 @@ class _ProfileReference(Reference):
         self.space = _space(owner, space, self.dim)
         self.start = start_arr
         self.goal = goal_arr
-        self.move_duration = _scalar(owner, "duration", duration, positive=True)
-        self.t0 = _scalar(owner, "t0", t0)
+        self.move_duration = finite_float(owner, "duration", duration, positive=True, unit="s")
+        self.t0 = finite_float(owner, "t0", t0)
         self._t_end = self.t0 + self.move_duration
         self._h = goal_arr - start_arr
         self._inv_T = 1.0 / self.move_duration
