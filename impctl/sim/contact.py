@@ -24,6 +24,9 @@ class ContactModel(ABC):
 
     #: True when the model never produces a force (lets the simulator skip kinematics).
     is_free_space: bool = False
+    #: False after a :meth:`force` call that found no contact (the force is zero): the
+    #: simulator then skips the external-force path of the forward dynamics.
+    in_contact: bool = True
 
     def reset(self, stiffness_scale: float = 1.0) -> None:
         """Restore the initial internal state (and optionally scale the stiffness for a trial)."""
@@ -47,6 +50,7 @@ class FreeSpace(ContactModel):
     """No environment: zero force everywhere."""
 
     is_free_space = True
+    in_contact = False
 
     def __init__(self):
         self._zero = np.zeros(3)
@@ -96,11 +100,13 @@ class SpringDamperPlane(ContactModel):
         n = self.normal
         penetration = self._offset - float(n.dot(position_m))
         if penetration <= 0.0:
+            self.in_contact = False
             self._out[:] = 0.0
             return self._out
         fn = self.stiffness * penetration - self.damping * float(n.dot(velocity_mps))
         if fn < 0.0:
             fn = 0.0
+        self.in_contact = fn > 0.0
         np.multiply(n, fn, out=self._out)
         return self._out
 
@@ -168,12 +174,14 @@ class MassSpringDamperPlane(ContactModel):
         penetration = self._offset - float(n.dot(position_m)) - self.s
         if penetration <= 0.0:
             self._fn = 0.0
+            self.in_contact = False
             self._out[:] = 0.0
             return self._out
         fn = self.contact_stiffness * penetration - self.contact_damping * (float(n.dot(velocity_mps)) + self.s_dot)
         if fn < 0.0:
             fn = 0.0
         self._fn = fn
+        self.in_contact = fn > 0.0
         np.multiply(n, fn, out=self._out)
         return self._out
 
@@ -216,5 +224,7 @@ class ForcePulses(ContactModel):
         t = self.t
         for t_on, t_off, f in self.pulses:
             if t_on <= t < t_off:
+                self.in_contact = True
                 return f
+        self.in_contact = False
         return self._zero

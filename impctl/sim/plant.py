@@ -53,9 +53,7 @@ class Plant:
         self._fext = pin.StdVec_Force()
         for _ in range(self.model.njoints):
             self._fext.append(pin.Force.Zero())
-        self._zero_force = pin.Force.Zero()
-        self._zeros3 = np.zeros(3)
-        self._buf = np.zeros(self.nv)
+        self._local_force = pin.Force.Zero()
 
     def saturate(self, tau: np.ndarray) -> np.ndarray:
         """Torque after the actuator limits (a new array)."""
@@ -75,12 +73,17 @@ class Plant:
     def acceleration(
         self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, force_world=None, rotation=None
     ) -> np.ndarray:
-        """q̈ (nv,) for applied torque ``tau`` (already saturated) and contact force (N, world)."""
+        """q̈ (nv,) for applied torque ``tau`` (already saturated) and contact force (N, world).
+
+        ``force_world`` None means no contact (the cheaper articulated-body pass without
+        external forces); ``rotation`` is the contact frame's orientation (frame → world).
+        """
         if self.friction is not None:
             tau = tau - self.friction.torque(v)
-        if force_world is None or not force_world.any():
+        if force_world is None:
             return pin.aba(self.model, self.data, q, v, tau)
         # contact force at the frame origin → the frame's local axes → the parent joint frame
-        local = pin.Force(rotation.T.dot(force_world), self._zeros3)
+        local = self._local_force
+        local.linear = rotation.T.dot(force_world)
         self._fext[self._joint_id] = self._frame_in_joint.act(local)
         return pin.aba(self.model, self.data, q, v, tau, self._fext)

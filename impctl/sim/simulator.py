@@ -183,11 +183,12 @@ class Simulator:
 
                         def contact_accel(qq, vv, tau=tau):
                             p2, v2, r2 = contact_state(qq, vv)
-                            return accel(qq, vv, tau, env_force(p2, v2), r2)
+                            f2 = env_force(p2, v2)
+                            return accel(qq, vv, tau, f2 if env.in_contact else None, r2)
 
                         q, v = rk4(model, q, v, contact_accel, h)
                     else:
-                        v = v + accel(q, v, tau, force_true, rot) * h
+                        v = v + accel(q, v, tau, force_true if env.in_contact else None, rot) * h
                         q = integrate(model, q, v * h)
                     env_advance(h)
                 pos, vel, rot = contact_state(q, v)
