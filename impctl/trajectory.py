@@ -58,6 +58,16 @@ class Trajectory:
         return len(self.t)
 
     @property
+    def q_measured(self) -> np.ndarray:
+        """Joint positions as the sensors reported them (rad); the true ``q`` when exact."""
+        return self.info.get("q_measured", self.q)
+
+    @property
+    def v_measured(self) -> np.ndarray:
+        """Joint velocities as the sensors reported them (rad/s); the true ``v`` when exact."""
+        return self.info.get("v_measured", self.v)
+
+    @property
     def reference_space(self) -> str:
         return self.metadata.get("reference_space", "joint")
 

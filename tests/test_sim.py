@@ -193,3 +193,16 @@ def test_contact_wrench_enters_dynamics_at_tool(ur10):
     J = dyn.frame_jacobian(q, "tool0")
     expected = dyn.forward_dynamics(q, v, tau + J[:3].T @ f)
     np.testing.assert_allclose(a, expected, atol=1e-9)
+
+
+def test_measured_joint_state_is_logged_beside_the_truth(ur10):
+    ref = ConstantReference(ur10.q_home)
+    sensor = JointStateSensor(6, 6, position_noise_rad=1e-3, velocity_noise_radps=1e-2)
+    sim = Simulator(Plant(ur10), joint_sensor=sensor)
+    traj = sim.run(ZeroTorque(context(ur10, ref)), ref, ur10.q_home, duration_s=0.05, rng=np.random.default_rng(0))
+    noise = traj.q_measured - traj.q
+    assert noise.std() == pytest.approx(1e-3, rel=0.2)
+    assert (traj.v_measured - traj.v).std() == pytest.approx(1e-2, rel=0.2)
+    exact = Simulator(Plant(ur10)).run(ZeroTorque(context(ur10, ref)), ref, ur10.q_home, duration_s=0.05,
+                                       rng=np.random.default_rng(0))
+    assert exact.q_measured is exact.q and "q_measured" not in exact.info

@@ -1,9 +1,10 @@
 """The learner interface: updated between trials of an iterative-learning run.
 
 A learner sees what the controller is granted (never the plant): the context below, the
-controller object it tunes, and each finished trial's recorded :class:`Trajectory` —
-measurements only (the runner hands it the trajectory the sensors saw: measured wrench,
-commanded torque, and the joint state, which are measured quantities on a real robot).
+controller object it tunes, and each finished trial's recorded :class:`Trajectory`. It must
+learn from what a real robot would measure: ``q_measured`` / ``v_measured`` (the joint
+sensors' output), ``wrench_measured``, the applied torque and the controller's own logged
+``info`` — never ``wrench_true`` or other ground-truth logs, which are for evaluation.
 
 Life cycle per run: ``prepare(controller, 1)`` → trial 1 → ``update(1, traj)`` →
 ``prepare(controller, 2)`` → … A diverged trial is passed to ``update`` like any other

@@ -61,8 +61,8 @@ class PTypeILC(Learner):
             self.tau_ff = self._last_good.copy()
             self.Lp, self.Ld = 0.5 * self.Lp, 0.5 * self.Ld
             return {"ilc_update_norm_nm": 0.0, "ilc_gain_scale_halved": True}
-        e = trajectory.desired_position - trajectory.q
-        ed = trajectory.desired_velocity - trajectory.v
+        e = trajectory.desired_position - trajectory.q_measured
+        ed = trajectory.desired_velocity - trajectory.v_measured
         update = shift_lead(e, self.lead)[:n] @ self.Lp.T + shift_lead(ed, self.lead)[:n] @ self.Ld.T
         new = self.q_filter(self.tau_ff + update)
         self._last_good = self.tau_ff.copy()

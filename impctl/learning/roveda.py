@@ -429,7 +429,7 @@ class FrictionLeastSquaresLearner(_FrictionLearnerBase):
             self.relax *= self.lam
             self.next_F = self.best_parameters()
         else:
-            V = np.asarray(trajectory.v, dtype=float)[: E.shape[0]]
+            V = np.asarray(trajectory.v_measured, dtype=float)[: E.shape[0]]
             F = self.used[k]
             h_hat = self.model_of(F).torque_many(V) if np.any(F) else np.zeros_like(E)
             Y = E + h_hat                                # ≈ h_f(q̇(t)): the friction this trial saw

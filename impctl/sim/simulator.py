@@ -119,6 +119,10 @@ class Simulator:
         n_env = len(env.state())
         log_env = np.zeros((n_steps, n_env))
         info_logs: dict[str, np.ndarray] = {}
+        if not self.joint_sensor.exact:
+            # what the sensors reported (learners must learn from these, not from the truth)
+            info_logs["q_measured"] = log_qm = np.empty((n_steps, nq))
+            info_logs["v_measured"] = log_vm = np.empty((n_steps, nv))
 
         h = self.physics_dt
         free = env.is_free_space
@@ -158,6 +162,8 @@ class Simulator:
                 qm, vm = q, v
             else:
                 qm, vm = sense_joints(q, v)
+                log_qm[k] = qm
+                log_vm[k] = vm
             wm = wrench_true if wrench_exact else sense_wrench(wrench_true)
             if not (free and wrench_exact):
                 log_wm[k] = wm
@@ -168,6 +174,8 @@ class Simulator:
             if info:
                 if k == 0:
                     for key, value in info.items():
+                        if key in info_logs:
+                            raise ImpctlError(f"controller info key {key!r} is reserved by the simulator")
                         info_logs[key] = np.zeros((n_steps, *np.shape(value)))
                 for key, value in info.items():
                     info_logs[key][k] = value
