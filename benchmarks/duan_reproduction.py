@@ -73,8 +73,11 @@ def oselm_vs_batch():
     rng = np.random.default_rng(0)
     X = rng.uniform(-1, 1, (2000, 3))
     O = np.c_[np.sin(2 * X[:, 0]) * X[:, 1], np.cos(X[:, 2]), X[:, 0] * X[:, 2]]
-    for n_hidden, scale, ridge in [(50, 4.0, 0.0), (150, 4.0, 0.0), (150, 4.0, 1e-6), (150, 4.0, 1e-3)]:
-        os_elm = OSELM(3, 3, n_hidden, np.random.default_rng(1), weight_scale=scale, bias_scale=scale, ridge=ridge)
+    cases = [(50, 4.0, 0.0, "covariance"), (150, 4.0, 0.0, "covariance"), (150, 4.0, 1e-6, "covariance"),
+             (150, 4.0, 1e-3, "covariance"), (150, 4.0, 0.0, "qr")]
+    for n_hidden, scale, ridge, recursion in cases:
+        os_elm = OSELM(3, 3, n_hidden, np.random.default_rng(1), weight_scale=scale, bias_scale=scale, ridge=ridge,
+                       recursion=recursion)
         k, i, sizes = 0, 0, [37, 1, 80, 5]
         while k < len(X):
             os_elm.partial_fit(X[k:k + sizes[i % 4]], O[k:k + sizes[i % 4]])
@@ -84,8 +87,8 @@ def oselm_vs_batch():
         H = batch.hidden(X)
         rel = np.linalg.norm(os_elm.beta - batch.beta) / np.linalg.norm(batch.beta)
         rel_out = np.linalg.norm(H @ (os_elm.beta - batch.beta)) / np.linalg.norm(H @ batch.beta)
-        print(f"  Ñ={n_hidden:3d} λ={ridge:g}: cond(H) = {np.linalg.cond(H):.3g}, |Δβ|/|β| = {rel:.2e}, "
-              f"|HΔβ|/|Hβ| = {rel_out:.2e}")
+        print(f"  Ñ={n_hidden:3d} λ={ridge:g} recursion={recursion:10s}: cond(H) = {np.linalg.cond(H):.3g}, "
+              f"|Δβ|/|β| = {rel:.2e}, |HΔβ|/|Hβ| = {rel_out:.2e}")
 
 
 def placement(seed, robot, quick):

@@ -39,6 +39,19 @@ def test_oselm_chunk_by_chunk_equals_batch_least_squares(n_hidden, scale, ridge)
     assert np.sqrt(np.mean((batch.predict(X) - O) ** 2)) < 0.05
 
 
+def test_qr_recursion_equals_batch_at_the_papers_150_nodes_without_ridge():
+    """The square-root information form meets 1e-8 where eq. (11)'s covariance form drifts."""
+    X, O = _data()
+    kw = dict(weight_scale=4.0, bias_scale=4.0)
+    batch = ELM(3, 3, 150, np.random.default_rng(1), **kw).fit(X, O)
+    rel = {}
+    for recursion in ("covariance", "qr"):
+        os_elm = _chunked(OSELM(3, 3, 150, np.random.default_rng(1), recursion=recursion, **kw), X, O, [37, 1, 80, 5])
+        rel[recursion] = np.linalg.norm(os_elm.beta - batch.beta) / np.linalg.norm(batch.beta)
+    assert rel["qr"] < 1e-8, rel
+    assert rel["covariance"] > 100 * rel["qr"], rel  # eq. (11)'s round-off grows with cond(HᵀH)
+
+
 def test_partial_fit_buffers_until_n0_reaches_hidden_nodes():
     X, O = _data(300)
     elm = OSELM(3, 3, 50, np.random.default_rng(0), ridge=1e-6)

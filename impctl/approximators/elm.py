@@ -29,6 +29,7 @@ metres or millimetres alike; the paper feeds raw positions (offset 0, scale 1).
 from __future__ import annotations
 
 import numpy as np
+from scipy.linalg import solve_triangular
 
 from ..exceptions import ImpctlError
 
@@ -122,15 +123,28 @@ class OSELM(ELM):
     Feed data with :meth:`partial_fit` chunk by chunk: chunks are buffered until at least Ñ
     samples have arrived (the initialisation set D0, N0 ≥ Ñ), then every chunk is one
     recursive update (11). :meth:`initialize` and :meth:`update` are the two steps themselves.
+
+    ``recursion``: ``"covariance"`` is eq. (11) as printed (the inverse δ = φ⁻¹ updated by
+    the matrix-inversion lemma); its round-off grows with cond(HᵀH), so with the paper's 150
+    nodes and no ridge it drifts from the batch solution (1.7e-5 relative, measured).
+    ``"qr"`` (an addition, not in the paper) is the square-root information form of the same
+    recursive least squares: it keeps the triangular factor R (RᵀR = φ) and z = QᵀO and
+    re-triangularises [R; H_{q+1}] per chunk, so the estimate after every chunk is the batch
+    least-squares solution of all data so far, to round-off of order cond(H)·ε.
     """
 
     def __init__(self, n_inputs: int, n_outputs: int, n_hidden: int, rng: np.random.Generator, *,
                  weight_scale: float = 1.0, bias_scale: float = 1.0, input_offset=None, input_scale=1.0,
-                 ridge: float = 0.0):
+                 ridge: float = 0.0, recursion: str = "covariance"):
         super().__init__(n_inputs, n_outputs, n_hidden, rng, weight_scale=weight_scale, bias_scale=bias_scale,
                          input_offset=input_offset, input_scale=input_scale)
         if ridge < 0:
             raise ImpctlError(f"OS-ELM ridge must be >= 0, got {ridge}")
+        if recursion not in ("covariance", "qr"):
+            raise ImpctlError(f"OS-ELM recursion must be 'covariance' (eq. (11)) or 'qr', got {recursion!r}")
+        self.recursion = recursion
+        self._R: np.ndarray | None = None  # "qr": upper-triangular factor of φ
+        self._z: np.ndarray | None = None  # "qr": Qᵀ O (Ñ, m)
         self.ridge = float(ridge)
         self.delta: np.ndarray | None = None  # δ_q = φ_q⁻¹ (Ñ, Ñ)
         self.phi: np.ndarray | None = None    # φ_q = Σ HᵀH + λI (Ñ, Ñ), kept for constrained re-solves
@@ -141,7 +155,7 @@ class OSELM(ELM):
 
     @property
     def initialized(self) -> bool:
-        return self.delta is not None
+        return self.n_chunks > 0
 
     def initialize(self, X0, O0) -> OSELM:
         """Step 1: H0, δ0 = (H0ᵀH0 + λI)⁻¹, β0ᵀ = δ0 H0ᵀ O0 (needs N0 ≥ Ñ; rank H0 = Ñ when λ = 0)."""
@@ -170,19 +184,35 @@ class OSELM(ELM):
         self.delta = inv_chol.T @ inv_chol
         self.phi = phi
         self.beta = self.delta @ (H0.T @ O0)
+        if self.recursion == "qr":
+            # factor [H0; √λ I] directly (never forms H0ᵀH0): R β0 = z0
+            A = np.vstack([H0, np.sqrt(self.ridge) * np.eye(self.n_hidden)]) if self.ridge > 0 else H0
+            B = np.vstack([O0, np.zeros((self.n_hidden, self.n_outputs))]) if self.ridge > 0 else O0
+            Q, self._R = np.linalg.qr(A)
+            self._z = Q.T @ B
+            self.beta = solve_triangular(self._R, self._z)
+            self.delta = None  # the QR form does not track δ = φ⁻¹
         self.n_seen = H0.shape[0]
         self.n_chunks = 1
         return self
 
     def update(self, X, O) -> OSELM:
         """Step 2 (eq. (11)) for one chunk (H_{q+1}, O_{q+1})."""
-        if self.delta is None:
+        if not self.initialized:
             raise ImpctlError("OS-ELM update before initialisation: call initialize() (or partial_fit())")
         H = self.hidden(X)
         O = _as_2d("OS-ELM targets", O, self.n_outputs)
         if H.shape[0] != O.shape[0]:
             raise ImpctlError(f"OS-ELM update: {H.shape[0]} inputs but {O.shape[0]} targets")
         if H.shape[0] == 0:
+            return self
+        if self.recursion == "qr":
+            Q, self._R = np.linalg.qr(np.vstack([self._R, H]))
+            self._z = Q.T @ np.vstack([self._z, O])
+            self.beta = solve_triangular(self._R, self._z)
+            self.phi = self.phi + H.T @ H
+            self.n_seen += H.shape[0]
+            self.n_chunks += 1
             return self
         delta = self.delta
         DHt = delta @ H.T                                   # δ Hᵀ (Ñ, c)
