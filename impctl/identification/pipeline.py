@@ -147,25 +147,8 @@ def _q_value(value, robot: RobotModel, file: str, key: str) -> np.ndarray:
 
 
 def _reference(spec, robot, rng, file, key, default_q0="home"):
-    spec = _mapping(
-        spec,
-        file,
-        key,
-        (
-            "kind",
-            "table",
-            "q0",
-            "phase",
-            "n_harmonics",
-            "period_s",
-            "q_start",
-            "optimize",
-            "max_excursion_rad",
-            "velocity_fraction",
-            "n_candidates",
-            "max_iterations",
-        ),
-    )
+    # first against every kind's keys (a clear "unknown key"), then against the chosen kind's
+    spec = _mapping(spec, file, key, tuple(dict.fromkeys(k for keys in _REFERENCE_KEYS.values() for k in keys)))
     kind = spec.get("kind", "sum_of_cosines")
     if kind not in _REFERENCE_KEYS:
         raise _err(file, f"{key}.kind", f"expected one of {', '.join(_REFERENCE_KEYS)}, got {kind!r}")
