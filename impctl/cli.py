@@ -35,9 +35,7 @@ class _Progress:
             self.stream.write(f"trial {k}/{total} {status} {elapsed:.1f} s\n")
             self.stream.flush()
             return
-        self.stream.write(
-            f"\r[{'#' * done}{'.' * (width - done)}] trial {k}/{total} {status} {elapsed:6.1f} s"
-        )
+        self.stream.write(f"\r[{'#' * done}{'.' * (width - done)}] trial {k}/{total} {status} {elapsed:6.1f} s")
         self.open_line = k < total
         if not self.open_line:
             self.stream.write("\n")
@@ -155,9 +153,7 @@ def _cmd_identify(args) -> int:
 def build_parser() -> argparse.ArgumentParser:
     from . import __version__
 
-    parser = argparse.ArgumentParser(
-        prog="impctl", description="Learning and adaptive impedance control toolkit"
-    )
+    parser = argparse.ArgumentParser(prog="impctl", description="Learning and adaptive impedance control toolkit")
     parser.add_argument("--version", action="version", version=f"impctl {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("run", help="run a scenario and write results")
@@ -195,6 +191,10 @@ def main(argv: list[str] | None = None) -> int:
         return args.func(args)
     except ImpctlError as exc:
         print(f"impctl: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except OSError as exc:  # an output directory that is a file, a read-only disk, ...
+        where = f": {exc.filename}" if exc.filename else ""
+        print(f"impctl: error: cannot write results{where}: {exc.strerror or exc}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:
         print("impctl: interrupted", file=sys.stderr)

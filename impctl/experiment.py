@@ -35,9 +35,7 @@ class RunResult:
 
 def trial_metrics(traj: Trajectory, task: dict) -> dict:
     """The runner's standard metrics of one trial (units in the key names)."""
-    out: dict = {
-        "duration_s": float(traj.t[-1] + traj.metadata.get("control_dt_s", 0.0)) if len(traj) else 0.0
-    }
+    out: dict = {"duration_s": float(traj.t[-1] + traj.metadata.get("control_dt_s", 0.0)) if len(traj) else 0.0}
     if len(traj) == 0:
         return out
     if traj.reference_space == "cartesian":
@@ -93,9 +91,26 @@ def _summary(scenario: Scenario, status: str, metrics: dict, trials: list, extra
     return out
 
 
+def _finite_or_null(obj):
+    """NaN and ±inf become null: summary.json stays valid JSON."""
+    if isinstance(obj, float):
+        return obj if np.isfinite(obj) else None
+    if isinstance(obj, np.floating):
+        return float(obj) if np.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: _finite_or_null(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_finite_or_null(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return _finite_or_null(obj.tolist())
+    return obj
+
+
 def write_summary(out_dir: Path, summary: dict) -> Path:
     path = Path(out_dir) / "summary.json"
-    atomic_write_text(path, json.dumps(summary, indent=2, default=_json_default, allow_nan=True) + "\n")
+    atomic_write_text(
+        path, json.dumps(_finite_or_null(summary), indent=2, default=_json_default, allow_nan=False) + "\n"
+    )
     return path
 
 

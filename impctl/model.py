@@ -77,7 +77,7 @@ class RobotModel:
         package_dirs: directories where ``package://`` URIs resolve.
         tool_frame: the default end-effector frame name.
         q_home: a nominal configuration (rad), shape (nq,).
-        locked_joints: joints removed from the URDF (held at 0) and their positions.
+        locked_joints: names of the joints removed from the URDF (held at 0 rad).
     """
 
     name: str
@@ -120,16 +120,12 @@ class RobotModel:
     def frame_id(self, name: str) -> int:
         """Frame index of ``name``; :class:`ModelError` listing valid frames if absent."""
         if not self.model.existFrame(name):
-            raise ModelError(
-                f"robot {self.name!r} has no frame {name!r}; valid frames: {', '.join(self.frame_names)}"
-            )
+            raise ModelError(f"robot {self.name!r} has no frame {name!r}; valid frames: {', '.join(self.frame_names)}")
         return self.model.getFrameId(name)
 
     def joint_id(self, name: str) -> int:
         if not self.model.existJointName(name):
-            raise ModelError(
-                f"robot {self.name!r} has no joint {name!r}; valid joints: {', '.join(self.joint_names)}"
-            )
+            raise ModelError(f"robot {self.name!r} has no joint {name!r}; valid joints: {', '.join(self.joint_names)}")
         return self.model.getJointId(name)
 
     @property
@@ -157,18 +153,14 @@ class RobotModel:
         Order per body (Pinocchio's ``toDynamicParameters``): m, m·c_x, m·c_y, m·c_z,
         I_xx, I_xy, I_yy, I_xz, I_yz, I_zz (about the joint frame origin), units kg, kg·m, kg·m².
         """
-        return np.concatenate(
-            [self.model.inertias[i].toDynamicParameters() for i in range(1, self.model.njoints)]
-        )
+        return np.concatenate([self.model.inertias[i].toDynamicParameters() for i in range(1, self.model.njoints)])
 
     def with_inertial_parameters(self, params: np.ndarray, name: str | None = None) -> RobotModel:
         """A copy whose body inertias are the 10-per-body vector ``params`` (see above)."""
         params = np.asarray(params, dtype=float)
         nb = self.model.njoints - 1
         if params.shape != (10 * nb,):
-            raise ModelError(
-                f"expected {10 * nb} inertial parameters (10 per body), got shape {params.shape}"
-            )
+            raise ModelError(f"expected {10 * nb} inertial parameters (10 per body), got shape {params.shape}")
         m = pin.Model(self.model)
         for i in range(nb):
             m.inertias[i + 1] = pin.Inertia.FromDynamicParameters(params[10 * i : 10 * i + 10])
@@ -198,15 +190,18 @@ class RobotModel:
             if arr.shape == () or arr.shape == tail:
                 return np.broadcast_to(arr, (nb, *tail))
             if arr.shape != (nb, *tail):
-                raise ModelError(
-                    f"perturbation {label}: expected a scalar or shape {(nb, *tail)}, got {arr.shape}"
-                )
+                raise ModelError(f"perturbation {label}: expected a scalar or shape {(nb, *tail)}, got {arr.shape}")
             return arr
 
         ms = per_body(mass_scale, "mass_scale")
         mo = per_body(mass_offset_kg, "mass_offset_kg")
         co = per_body(com_offset_m, "com_offset_m", (3,))
         ins = per_body(inertia_scale, "inertia_scale")
+        if not np.all(np.isfinite(ins)) or np.any(ins < 0):
+            raise ModelError(
+                "perturbation inertia_scale: must be finite and >= 0, "
+                f"got {np.asarray(inertia_scale).tolist()}"
+            )
         m = pin.Model(self.model)
         for i in range(nb):
             old = m.inertias[i + 1]
@@ -224,6 +219,16 @@ class RobotModel:
         fid = self.frame_id(payload.frame)
         if payload.mass_kg < 0:
             raise ModelError(f"payload mass must be >= 0 kg, got {payload.mass_kg}")
+        rot_inertia = np.asarray(payload.inertia_kgm2, float)
+        if (
+            rot_inertia.shape != (3, 3)
+            or not np.allclose(rot_inertia, rot_inertia.T)
+            or np.linalg.eigvalsh(0.5 * (rot_inertia + rot_inertia.T)).min() < -1e-12
+        ):
+            raise ModelError(
+                "payload inertia must be a symmetric positive semi-definite 3x3 matrix (kg·m²), "
+                f"got {rot_inertia.tolist()}"
+            )
         frame = self.model.frames[fid]
         inertia = pin.Inertia(
             float(payload.mass_kg), np.asarray(payload.com_m, float), np.asarray(payload.inertia_kgm2, float)
@@ -250,9 +255,7 @@ class RobotModel:
         """
         arr = np.asarray(armature_kgm2, dtype=float)
         if arr.shape not in ((), (self.nv,)) or not np.all(np.isfinite(arr)) or np.any(arr < 0):
-            raise ModelError(
-                f"armature: expected one or {self.nv} finite values >= 0 kg·m², got {arr.tolist()}"
-            )
+            raise ModelError(f"armature: expected one or {self.nv} finite values >= 0 kg·m², got {arr.tolist()}")
         m = pin.Model(self.model)
         m.armature = np.broadcast_to(arr, (self.nv,)).copy()
         return self._replace(m, name)
@@ -301,7 +304,8 @@ def load_robot(
 
     ``tool_frame`` overrides the default end-effector frame; ``gravity_mps2`` (shape (3,))
     overrides Pinocchio's default (0, 0, −9.81) m/s²; ``armature_kgm2`` adds reflected rotor
-    inertia per joint (kg·m², scalar or (nv,)).
+    inertia per joint (kg·m², scalar or (nv,)). The default tool frame is the robot's known
+    end effector for example-robot-data robots, else the URDF's last frame.
     """
     locked: tuple[str, ...] = ()
     q_home = None

@@ -443,6 +443,7 @@ def _load_robot(c: _Checker, cfg: dict, base_dir: Path) -> RobotModel:
         if not path.is_file():
             c.fail("robot.urdf", f"URDF file not found: {path}")
         source, where = str(path), "robot.urdf"
+        cfg["urdf"] = str(path)  # resolved: summary.json stays usable from any directory
     else:
         source, where = c.string(cfg["name"], "robot.name"), "robot.name"
     try:
@@ -534,6 +535,8 @@ def _validate_environment(c: _Checker, value) -> dict:
         value = {"kind": "free"}
     if not isinstance(value, dict):
         c.fail("environment", f"expected a mapping, got {_describe(value)}")
+    if "kind" not in value and value:
+        c.fail("environment.kind", f"required key is missing; accepted: {', '.join(ENV_KINDS)}")
     kind = value.get("kind", "free")
     c.string(kind, "environment.kind", ENV_KINDS)
     env = c.section(value, "environment", ENV_KEYS[kind])
@@ -656,13 +659,16 @@ def build(scenario: Scenario, *, _robot: RobotModel | None = None) -> Experiment
     pl = r["plant"]
     try:
         plant_robot = _perturb(robot, pl["perturbation"], f"{robot.name} (plant)")
-        if pl["payload"] is not None:
-            pay = pl["payload"]
+    except ModelError as exc:
+        c.fail("plant.perturbation", str(exc))
+    if pl["payload"] is not None:
+        pay = pl["payload"]
+        try:
             plant_robot = plant_robot.with_payload(
                 Payload(pay["frame"], pay["mass_kg"], tuple(pay["com_m"]), tuple(map(tuple, pay["inertia_kgm2"])))
             )
-    except ModelError as exc:
-        c.fail("plant.perturbation", str(exc))
+        except ModelError as exc:
+            c.fail("plant.payload", str(exc))
     friction = None
     if pl["friction"] is not None:
         cfg = pl["friction"]
@@ -706,7 +712,10 @@ def build(scenario: Scenario, *, _robot: RobotModel | None = None) -> Experiment
     if src == "nominal":
         ctrl_model = robot
     elif src == "perturbed":
-        ctrl_model = _perturb(robot, ctrl["model_perturbation"], f"{robot.name} (controller)")
+        try:
+            ctrl_model = _perturb(robot, ctrl["model_perturbation"], f"{robot.name} (controller)")
+        except ModelError as exc:
+            c.fail("controller.model_perturbation", str(exc))
     elif src == "none":
         ctrl_model = None
     else:
@@ -720,6 +729,12 @@ def build(scenario: Scenario, *, _robot: RobotModel | None = None) -> Experiment
         c.fail(
             "reference.space",
             f"controller {ctrl['type']!r} expects a {cls.reference_space} reference, got {reference.space}",
+        )
+    expected_dim = robot.nq if reference.space == "joint" else 3
+    if reference.dim != expected_dim:
+        what = f"{robot.nq} joint positions (rad)" if reference.space == "joint" else "3 tool coordinates (m)"
+        c.fail(
+            "reference", f"a {reference.space} reference for {robot.name} needs {what}, got dimension {reference.dim}"
         )
     n_steps = int(round(sim_cfg["duration_s"] / sim_cfg["control_dt_s"]))
     context = ControllerContext(
@@ -775,10 +790,12 @@ def _construct(c: _Checker, cls, context, params: dict, path: str):
     try:
         return cls(context, **params)
     except InvalidGains as exc:
+        # gain messages start with their key path ("controller.params.stiffness: ...")
         msg = str(exc)
-        key = msg.split(":", 1)[0] if msg.startswith(path) else path
-        rest = msg.split(":", 1)[1].strip() if msg.startswith(path) else msg
-        c.fail(key, rest)
+        head, sep, rest = msg.partition(": ")
+        if msg.startswith(path) and sep and " " not in head:
+            c.fail(head, rest)
+        c.fail(path, msg)
     except (ImpctlError, TypeError, ValueError) as exc:
         c.fail(path, f"{cls.registered_name!r} rejected its parameters: {exc}")
 
@@ -818,10 +835,16 @@ def _build_reference(c: _Checker, cfg: dict, q0: np.ndarray, tool0: np.ndarray):
         offset = params.pop("offset")
         if "goal" in params:
             c.fail("reference.offset", "give either goal or offset, not both")
+        if "start" not in params:
+            c.fail("reference.offset", "needs reference.start (a position or 'current')")
+        start = np.asarray(params["start"], dtype=float)
         try:
-            params["goal"] = np.asarray(params["start"], dtype=float) + np.asarray(offset, dtype=float)
-        except (KeyError, ValueError) as exc:
-            c.fail("reference.offset", f"needs a start of the same size ({exc})")
+            offset_arr = np.asarray(offset, dtype=float)
+        except (TypeError, ValueError):
+            c.fail("reference.offset", f"expected {start.size} numbers, got {_describe(offset)}")
+        if offset_arr.shape != start.shape:
+            c.fail("reference.offset", f"expected {start.size} values like reference.start, got {offset_arr.size}")
+        params["goal"] = start + offset_arr
     try:
         return reference_from_config(cfg["kind"], **params)
     except (ImpctlError, TypeError, ValueError) as exc:

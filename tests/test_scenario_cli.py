@@ -258,3 +258,45 @@ def test_ctrl_c_stops_after_the_current_trial_and_keeps_results(tmp_path):
     assert 2 <= len(summary["trials"]) < 400
     assert summary["metrics"]["stop_reason"].startswith("interrupted after trial")
     assert (out / "trajectory.npz").is_file()
+
+
+@pytest.mark.parametrize(
+    "overrides, message",
+    [
+        (["controller.params.damping_lambda=-1"], "controller.params.damping_lambda: must be a finite number >= 0, got -1"),
+        (["controller.params.nullspace_stiffness=-1"],
+         "controller.params.nullspace_stiffness: must be a finite number >= 0, got -1"),
+        (["plant.perturbation.inertia_scale=-1"],
+         "plant.perturbation: perturbation inertia_scale: must be finite and >= 0, got -1.0"),
+        (["controller.model=perturbed", "controller.model_perturbation.mass_offset_kg=-1000"],
+         "controller.model_perturbation: perturbation gives body 1 (shoulder_pan_joint) a mass of -992.222 kg; "
+         "masses must stay positive"),
+        (["reference.offset=[0.0, 0.1]"], "reference.offset: expected 3 values like reference.start, got 2"),
+        (["environment={stiffness_npm: 5, normal: [0, 0, 1]}"],
+         "environment.kind: required key is missing; accepted: free, plane, moving_plane, force_pulses"),
+        (["plant.payload={frame: tool0, mass_kg: 1.0, inertia_kgm2: [[-1, 0, 0], [0, 1, 0], [0, 0, 1]]}"],
+         "plant.payload: payload inertia must be a symmetric positive semi-definite 3x3 matrix (kg·m²), "
+         "got [[-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]"),
+    ],
+)
+def test_more_bad_input_is_one_clear_message(overrides, message, capsys):
+    args = ["validate", str(QUICKSTART)]
+    for o in overrides:
+        args += ["--set", o]
+    err = cli_error(args, capsys)
+    assert err.startswith(f"impctl: error: {QUICKSTART}: {message}"), err
+
+
+def test_joint_reference_size_is_checked(capsys):
+    ilc = str(data_dir("scenarios") / "planar2dof_ilc.yaml")
+    err = cli_error(["validate", ilc, "--set", "reference.start=[0, 0, 0]", "--set", "reference.goal=[0, 0, 0]"], capsys)
+    assert err == (f"impctl: error: {ilc}: reference: a joint reference for planar_2dof needs 2 joint positions (rad), "
+                   "got dimension 3")
+
+
+def test_unwritable_output_is_exit_2(tmp_path, capsys):
+    blocker = tmp_path / "afile"
+    blocker.write_text("")
+    err = cli_error(["run", str(QUICKSTART), "--out", str(blocker), "--no-viewer", "--set", "simulation.duration_s=0.1"],
+                    capsys)
+    assert err == f"impctl: error: cannot write results: {blocker}: File exists"

@@ -26,6 +26,10 @@ Deviations from the paper, on purpose:
   J), and redundant arms (Panda) get a null-space posture term
   γ_null = K_n (q_posture − q) − D_n q̇ (acceleration level).
 - ``task_axes`` selects rows of the 6-D task (e.g. x, y for the planar arm).
+- ``force_feedback=False`` (no F/T sensor) drops h from (30) and (32): the arm's own inertia
+  then enters the interaction, and the static stiffness seen by the environment is no longer K.
+
+Logged ``pose_error`` is Δx = [p − p_d; e_R] (Roveda's sign), not the e = x_d − x of Li/Ge.
 """
 
 from __future__ import annotations
@@ -40,6 +44,14 @@ from .base import Command, Controller, ControllerContext
 from .gains import damping_from_ratio, gain_matrix
 
 _dot, _subtract = np.dot, np.subtract
+
+
+def _nonneg(value, name: str) -> float:
+    x = float(value)
+    if not (np.isfinite(x) and x >= 0.0):
+        raise InvalidGains(f"controller.params.{name}: must be a finite number >= 0, got {value!r}")
+    return x
+
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 AXES = ("x", "y", "z", "rx", "ry", "rz")
@@ -92,17 +104,22 @@ class CartesianImpedance(Controller):
         self.Minv = np.linalg.inv(self.M)
         self.MinvD = self.Minv @ self.D
         self.MinvK = self.Minv @ self.K
-        if damping_lambda < 0:
-            raise InvalidGains(f"controller.params.damping_lambda must be >= 0, got {damping_lambda}")
-        self.lam2 = float(damping_lambda) ** 2
+        self.lam2 = _nonneg(damping_lambda, "damping_lambda") ** 2
         self.dyn = RobotDynamics(context.model)
         self.model, self.data = self.dyn.model, self.dyn.data
         self.fid = context.model.frame_id(context.tool_frame)
         self.nv = context.nv
         self.redundant = self.nv > m
-        self.kn = float(nullspace_stiffness)
-        self.dn = 2.0 * np.sqrt(self.kn) if nullspace_damping is None else float(nullspace_damping)
+        self.kn = _nonneg(nullspace_stiffness, "nullspace_stiffness")
+        self.dn = (
+            2.0 * np.sqrt(self.kn) if nullspace_damping is None else _nonneg(nullspace_damping, "nullspace_damping")
+        )
         self.posture = np.asarray(context.q0 if posture is None else posture, dtype=float)
+        if self.posture.shape != (context.nq,) or not np.all(np.isfinite(self.posture)):
+            raise InvalidGains(
+                f"controller.params.posture: expected {context.nq} finite joint positions (rad), "
+                f"got {np.asarray(posture).tolist()}"
+            )
         self.force_feedback = bool(force_feedback)
         self.friction = context.friction
         if orientation is None:

@@ -44,6 +44,6 @@ def gain_matrix(value, n: int, label: str, *, allow_zero: bool = False) -> np.nd
 def damping_from_ratio(inertia: np.ndarray, stiffness: np.ndarray, ratio) -> np.ndarray:
     """D_ii = 2 ξ_i √(K_ii M_ii) (Roveda section V-A), for diagonal M and K; N·s/m or N·m·s/rad."""
     ratio = np.broadcast_to(np.asarray(ratio, dtype=float), (len(inertia),))
-    if np.any(ratio < 0):
-        raise InvalidGains(f"damping ratio must be >= 0, got {ratio.tolist()}")
+    if not np.all(np.isfinite(ratio)) or np.any(ratio < 0):
+        raise InvalidGains(f"controller.params.damping_ratio: must be finite and >= 0, got {ratio.tolist()}")
     return np.diag(2.0 * ratio * np.sqrt(np.diag(stiffness) * np.diag(inertia)))

@@ -71,7 +71,7 @@ class JointImpedance(_FeedforwardMixin, Controller):
         a_ref = q̈_d + M_d⁻¹ (D_d (q̇_d − q̇) + K_d (q_d − q) + τ_ext)
         τ     = M̂(q) a_ref + Ĉ(q, q̇) q̇ + ĝ(q) − τ_ext  [+ τ_ff]    (one rnea call)
 
-    With the exact model the closed loop is M_d ë + D_d ė + K_d e = −τ_ext … i.e. the
+    With the exact model the closed loop is M_d ë + D_d ė + K_d e = −τ_ext (e = q_d − q), i.e. the
     target impedance against the external joint torque τ_ext = Jᵀ f (measured wrench at
     the tool, used when ``force_feedback``). Units: M_d kg·m², D_d N·m·s/rad, K_d N·m/rad.
     """

@@ -25,7 +25,8 @@ from .qfilter import QFilter, shift_lead
 @register("learner", "p_ilc")
 class PTypeILC(Learner):
     """Params: gain_p (N·m/rad), gain_d (N·m·s/rad), lead_steps (samples), q_filter_cutoff_hz
-    (Hz or None), on_divergence ("keep" the last good profile, or "reset" to zero)."""
+    (Hz or None), q_filter_order. A diverged trial restores the last profile that did not
+    diverge and halves both gains (the update overshot)."""
 
     def __init__(
         self,

@@ -49,6 +49,15 @@ class LearningResult:
     best_trial: int | None = None
 
 
+def _metric_value(value) -> float:
+    """A stopping metric as a float; missing, None or NaN count as +inf (never the best)."""
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        return math.inf
+    return x if not math.isnan(x) else math.inf
+
+
 def run_trials(
     run_trial: Callable[[int, np.random.Generator, np.random.Generator], Trajectory],
     controller,
@@ -91,19 +100,19 @@ def run_trials(
             on_trial(record)
 
         if stop.metric is not None:
-            if stop.metric not in record:
+            if stop.metric not in record and k == 1:
+                # a name that no trial reports is a user error; a metric that a later trial
+                # lacks (no contact, diverged early) counts as the worst value
                 raise ImpctlError(
                     f"stopping metric {stop.metric!r} is not among the trial metrics: {', '.join(sorted(record))}"
                 )
-            value = float(record[stop.metric]) if traj.status == "ok" else math.inf
+            value = _metric_value(record.get(stop.metric)) if traj.status == "ok" else math.inf
             if value < best_value:
                 best_value, since_best, result.best_trial = value, 0, k
             else:
                 since_best += 1
             if stop.tolerance is not None and value <= stop.tolerance:
-                result.stop_reason = (
-                    f"{stop.metric} = {value:.6g} <= tolerance {stop.tolerance:g} at trial {k}"
-                )
+                result.stop_reason = f"{stop.metric} = {value:.6g} <= tolerance {stop.tolerance:g} at trial {k}"
                 break
             if stop.patience is not None and since_best >= stop.patience:
                 result.stop_reason = f"no improvement of {stop.metric} for {stop.patience} trials (trial {k})"

@@ -12,7 +12,6 @@ distance of a point x is d = (x − point)·n; penetration δ = −d when positi
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -67,12 +66,6 @@ def _unit(normal, label="normal") -> np.ndarray:
     return n / norm
 
 
-@dataclass
-class _PlaneGeometry:
-    point_m: np.ndarray
-    normal: np.ndarray
-
-
 class SpringDamperPlane(ContactModel):
     """Unilateral spring-damper plane (Kelvin–Voigt contact).
 
@@ -115,7 +108,7 @@ class MassSpringDamperPlane(ContactModel):
     """A plane carried by its own mass-spring-damper: under-damped, compliant contact.
 
     Models a compliant part such as the car door of Roveda section V-B. The surface
-    moves along −n by s ≥ … (m) from its rest position; its dynamics
+    is displaced by s (m, positive along −n, into the part) from its rest position; its dynamics
 
         m_p s̈ = f_n − k_p s − d_p ṡ
 

@@ -39,7 +39,7 @@ class Plant:
         self.friction = friction
         if torque_limit_nm is not None:
             lim = np.asarray(torque_limit_nm, dtype=float)
-            if lim.shape != (self.nv,) or np.any(lim <= 0):
+            if lim.shape != (self.nv,) or not np.all(lim > 0):
                 raise ImpctlError(f"torque limits: expected {self.nv} positive values (N·m), got {lim}")
             self.torque_limit = lim
             self._neg_limit = -lim
