@@ -195,6 +195,9 @@ class Simulator:
                             return accel(qq, vv, tau, f2 if env.in_contact else None, r2)
 
                         q, v = rk4(model, q, v, contact_accel, h)
+                        # the stages moved the environment's last force; its own (first-order)
+                        # step uses the force at the start of the step, as the Euler branch does
+                        env_force(pos, vel)
                     else:
                         v = v + accel(q, v, tau, force_true if env.in_contact else None, rot) * h
                         q = integrate(model, q, v * h)
