@@ -189,7 +189,7 @@ def run_learning(
         StopRule(max_trials=trials),
         seed=SEED,
         trial_metrics=lambda tr: {"torque_tv_nm": torque_total_variation(tr.tau) if len(tr) > 1 else 0.0},
-        keep=lambda k: k in keep,
+        retain=lambda k, best: set(keep),
     )
     return result, time.perf_counter() - t0
 

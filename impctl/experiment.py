@@ -72,6 +72,22 @@ def trial_metrics(traj: Trajectory, task: dict) -> dict:
     return out
 
 
+def _first_best_last(learner):
+    """Which trajectories a long learning run keeps in memory: the first, the latest, and the
+    best so far (by the stop metric, and by the learner's own notion of best)."""
+
+    def retain(k: int, best: int | None) -> set[int]:
+        keep = {1, k}
+        if best is not None:
+            keep.add(best)
+        learner_best = learner.result().get("best_trial")
+        if learner_best is not None:
+            keep.add(int(learner_best))
+        return keep
+
+    return retain
+
+
 def _env_scale(exp: Experiment, trial_rng: np.random.Generator) -> float:
     lo, hi = exp.stiffness_scale_range
     return float(trial_rng.uniform(lo, hi)) if hi > lo else float(lo)
@@ -184,6 +200,7 @@ def run_scenario(
             trial_metrics=lambda tr: trial_metrics(tr, task),
             on_trial=on_trial,
             should_stop=should_stop,
+            retain=None if keep_all else _first_best_last(exp.learner),
         )
         trajectories = lr.trajectories
         ks = sorted(trajectories)

@@ -105,7 +105,7 @@ def learn(
         StopRule(max_trials=trials),
         seed=0,
         trial_metrics=lambda tr: {},
-        keep=lambda k: k in (1, trials),
+        retain=lambda k, best: {1, trials},
     )
 
 

@@ -68,14 +68,15 @@ def run_trials(
     trial_metrics: Callable[[Trajectory], dict],
     on_trial: Callable[[dict], None] | None = None,
     should_stop: Callable[[], bool] = lambda: False,
-    keep: Callable[[int], bool] = lambda k: True,
+    retain: Callable[[int, int | None], set[int]] | None = None,
 ) -> LearningResult:
     """Run up to ``stop.max_trials`` trials.
 
     run_trial(k, rng, trial_rng) simulates trial k (1-based) with ``rng`` (same state every
     trial) and ``trial_rng`` (per-trial variations); trial_metrics(traj) gives the runner's
-    standard metrics; the learner's update adds its own. ``keep(k)`` says which trials'
-    trajectories to retain in memory. ``should_stop()`` is polled after each trial (Ctrl-C).
+    standard metrics; the learner's update adds its own. ``retain(k, best)`` (after trial k,
+    with the best trial so far by the stop metric) names the trials whose trajectories stay in
+    memory; None keeps every trial. ``should_stop()`` is polled after each trial (Ctrl-C).
     """
     result = LearningResult()
     best_value = math.inf
@@ -94,8 +95,7 @@ def run_trials(
         learner_reason = learned.pop("stop_reason", "")
         record.update(learned)
         result.trials.append(record)
-        if keep(k):
-            result.trajectories[k] = traj
+        result.trajectories[k] = traj
         if on_trial is not None:
             on_trial(record)
 
@@ -117,6 +117,10 @@ def run_trials(
             if stop.patience is not None and since_best >= stop.patience:
                 result.stop_reason = f"no improvement of {stop.metric} for {stop.patience} trials (trial {k})"
                 break
+        if retain is not None:
+            wanted = retain(k, result.best_trial)
+            for old in [j for j in result.trajectories if j not in wanted]:
+                del result.trajectories[old]
         if learner_stop:
             result.stop_reason = learner_reason or f"learner's exit condition met at trial {k}"
             break
