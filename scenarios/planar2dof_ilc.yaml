@@ -42,8 +42,10 @@ learner:
   params:
     gain_p: 10.0        # N m/rad
     gain_d: 0.5         # N m s/rad
+    # joint RMS error at trial 30 (measured): lead 10 + Q-filter 1.0e-4 rad, falling every trial;
+    # lead 10 alone 1.5e-4; lead 1 alone: lowest 9.1e-4 at trial 9, then it grows to 1.7e-3
     lead_steps: 10      # 10 ms lead: the closed loop's phase lag (1 sample is not enough here)
-    q_filter_cutoff_hz: 10.0   # zero-phase Q-filter: without it the error grows again after trial 5
+    q_filter_cutoff_hz: 10.0   # zero-phase Q-filter (Butterworth, filtfilt)
   stop:
     metric: joint_error_rms_rad
     tolerance: 1.0e-5
