@@ -410,24 +410,8 @@ class SumOfCosinesReference(Reference):
         """``np.inf``: the sum of cosines never settles."""
         return math.inf
 
-    def sample(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        t = self._check_t(t)
-        w2t = self._w2 * t
-        cos_w2t = np.cos(w2t)
-        sin_w2t = np.sin(w2t)
-        theta = self._w1 * t + self._k * t * cos_w2t + self.phase
-        theta_d = self._w1 + self._k * (cos_w2t - w2t * sin_w2t)
-        theta_dd = -self._k * (2.0 * self._w2 * sin_w2t + self._w2_sq * t * cos_w2t)
-        cos_th = np.cos(theta)
-        sin_th = np.sin(theta)
-        pos = self.amplitude * cos_th
-        pos += self.q0
-        vel = self._neg_amp * sin_th * theta_d
-        acc = self._neg_amp * (cos_th * theta_d * theta_d + sin_th * theta_dd)
-        return pos, vel, acc
-
-    def sample_many(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        t = _times(type(self).__name__, t)[:, None]
+    def _evaluate(self, t):
+        """Roveda eq. (27) and its analytic derivatives at t (a scalar, or a column (N, 1))."""
         w2t = self._w2 * t
         cos_w2t = np.cos(w2t)
         sin_w2t = np.sin(w2t)
@@ -440,6 +424,12 @@ class SumOfCosinesReference(Reference):
         vel = self._neg_amp * sin_th * theta_d
         acc = self._neg_amp * (cos_th * theta_d * theta_d + sin_th * theta_dd)
         return pos, vel, acc
+
+    def sample(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return self._evaluate(self._check_t(t))
+
+    def sample_many(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return self._evaluate(_times(type(self).__name__, t)[:, None])
 
 
 # --------------------------------------------------------------------------------------------------

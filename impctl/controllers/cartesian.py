@@ -41,7 +41,7 @@ from scipy.linalg.lapack import dposv as _dposv
 from ..dynamics import RobotDynamics
 from ..exceptions import InvalidGains
 from .base import Command, Controller, ControllerContext
-from .gains import damping_from_ratio, gain_matrix
+from .gains import impedance_matrices
 
 _dot, _subtract = np.dot, np.subtract
 
@@ -95,12 +95,9 @@ class CartesianImpedance(Controller):
         self.rows = np.array([AXES.index(a) for a in task_axes])
         self.m = len(self.rows)
         m = self.m
-        self.M = gain_matrix(inertia, m, "controller.params.inertia")
-        self.K = gain_matrix(stiffness, m, "controller.params.stiffness", allow_zero=True)
-        if damping is None:
-            self.D = damping_from_ratio(self.M, self.K, damping_ratio)
-        else:
-            self.D = gain_matrix(damping, m, "controller.params.damping", allow_zero=True)
+        self.M, self.K, self.D = impedance_matrices(
+            inertia, stiffness, damping, damping_ratio, m, stiffness_may_be_zero=True
+        )
         self.Minv = np.linalg.inv(self.M)
         self.MinvD = self.Minv @ self.D
         self.MinvK = self.Minv @ self.K

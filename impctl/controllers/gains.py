@@ -47,3 +47,17 @@ def damping_from_ratio(inertia: np.ndarray, stiffness: np.ndarray, ratio) -> np.
     if not np.all(np.isfinite(ratio)) or np.any(ratio < 0):
         raise InvalidGains(f"controller.params.damping_ratio: must be finite and >= 0, got {ratio.tolist()}")
     return np.diag(2.0 * ratio * np.sqrt(np.diag(stiffness) * np.diag(inertia)))
+
+
+def impedance_matrices(inertia, stiffness, damping, damping_ratio, n: int, *, stiffness_may_be_zero: bool = False):
+    """(M, K, D), each (n, n), from controller params: D given, or from the ratio (Roveda V-A).
+
+    M must be SPD; K SPD (or PSD with ``stiffness_may_be_zero``); D PSD.
+    """
+    M = gain_matrix(inertia, n, "controller.params.inertia")
+    K = gain_matrix(stiffness, n, "controller.params.stiffness", allow_zero=stiffness_may_be_zero)
+    if damping is None:
+        D = damping_from_ratio(M, K, damping_ratio)
+    else:
+        D = gain_matrix(damping, n, "controller.params.damping", allow_zero=True)
+    return M, K, D

@@ -12,7 +12,7 @@ import pinocchio as pin
 from ..dynamics import RobotDynamics
 from ..exceptions import InvalidGains
 from .base import Command, Controller, ControllerContext
-from .gains import gain_matrix
+from .gains import gain_matrix, impedance_matrices
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -90,14 +90,7 @@ class JointImpedance(_FeedforwardMixin, Controller):
     ):
         super().__init__(context)
         n = context.nv
-        self.Md = gain_matrix(inertia, n, "controller.params.inertia")
-        self.Kd = gain_matrix(stiffness, n, "controller.params.stiffness")
-        if damping is None:
-            from .gains import damping_from_ratio
-
-            self.Dd = damping_from_ratio(self.Md, self.Kd, damping_ratio)
-        else:
-            self.Dd = gain_matrix(damping, n, "controller.params.damping", allow_zero=True)
+        self.Md, self.Kd, self.Dd = impedance_matrices(inertia, stiffness, damping, damping_ratio, n)
         self.Md_inv = np.linalg.inv(self.Md)
         self.Md_inv_Dd = self.Md_inv @ self.Dd
         self.Md_inv_Kd = self.Md_inv @ self.Kd
