@@ -45,9 +45,41 @@ def test_the_package_ships_30_shapes_offline():
         load_lasa_shape("Nope")
 
 
+def _shape_deviation(model, demos, dt):
+    """Mean distance (data units) of each reproduction from a demonstrated start to its demonstration."""
+    from scipy.spatial import cKDTree
+
+    from impctl.duan.motion import rollout
+
+    out = []
+    with np.errstate(all="ignore"):
+        for d in demos:
+            p = rollout(model.field, d.position[0], dt, len(d.t) - 1)
+            dist = cKDTree(d.position).query(p)[0]
+            out.append(float(np.mean(dist)) if np.all(np.isfinite(p)) else np.inf)
+    return np.array(out)
+
+
 @needs_lasa
 @pytest.mark.parametrize("shape", ["Angle", "Sshape"])
 def test_stabilised_ds_reproduces_lasa_shapes(shape):
-    res, _ = evaluate_shape(shape, np.random.default_rng(0), subsample=4)
-    assert res.final_point_error_max < 1.0            # mm: all 7 reproductions reach the target
+    # within the demonstration's own duration (horizon 1×, not the 2× that the asymptotic CLF
+    # guarantee makes easy), and along the demonstrated shape, not only at its end
+    res, model = evaluate_shape(shape, np.random.default_rng(0), subsample=4, horizon_factor=1.0)
+    demos, dt = load_lasa_shape(shape)
+    extent = float(np.abs(np.vstack([d.position for d in demos])).max())      # mm
+    assert res.final_point_error_max < 1.0            # mm: all 7 reproductions reach the target in time
     assert res.directional_error < 0.15 and res.velocity_rmse < 10.0
+    assert np.all(_shape_deviation(model, demos, dt) < 0.1 * extent)
+
+
+@needs_lasa
+@pytest.mark.xfail(
+    strict=True,
+    reason="measured: the plain OS-ELM DS (stabilization: none) leaves the data (Angle: 409 mm from the "
+    "target after one demonstration length, 1.5e4 mm after two); only the CLF addition reaches it",
+)
+def test_unstabilised_ds_reaches_the_lasa_target():
+    res, _ = evaluate_shape("Angle", np.random.default_rng(0), subsample=4, horizon_factor=1.0,
+                            stabilization="none")
+    assert res.final_point_error_max < 1.0

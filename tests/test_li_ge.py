@@ -244,13 +244,20 @@ def test_nn_does_not_chatter_where_the_baseline_does():
     assert base.trials[-1]["switching_torque_max_nm"] > base.trials[0]["switching_torque_max_nm"]
 
 
-def test_literal_parameterisation_chatters_at_the_torque_limit():
-    # Section 4 literally (centres 0.1, sgn, eq. (23) in the trial): at 1 kHz the in-trial B̂ law
-    # grows the switching term until the 100 N m actuators saturate within the first trial.
+@pytest.mark.xfail(
+    strict=True,
+    reason="does not reproduce (measured): section 4 literally (centres 0.1, sgn, eq. (23) inside the trial) "
+    "at 1 kHz grows the in-trial B̂ switching term past the 100 N m actuator limit within trial 1 "
+    "(impedance error > 100 N m); see benchmarks/li_ge_reproduction.py for the 30-trial figures",
+)
+def test_literal_parameterisation_learns_as_section_4_reports():
+    # Li/Ge section 4 reports the literal design learning the target impedance without
+    # saturating: the switching torque stays inside the actuators and the error falls by trial 3.
     ctx, lctx = contexts()
-    result = learn(LiGeNNImpedance(ctx), LiGeNNLearner(lctx), 1)
-    assert result.trials[0]["switching_torque_max_nm"] > 100.0
-    assert result.trials[0]["impedance_error_max_nm"] > 100.0
+    result = learn(LiGeNNImpedance(ctx), LiGeNNLearner(lctx), 3)
+    w = w_curve(result)
+    assert result.trials[0]["switching_torque_max_nm"] < 100.0
+    assert w[-1] < w[0]
 
 
 def test_ur10_joint_space_runs_and_learns():

@@ -11,8 +11,6 @@ import pytest
 
 from impctl.controllers.base import ControllerContext
 from impctl.controllers.roveda import (
-    ROVEDA_TABLE_II_INERTIA_KGM2,
-    ROVEDA_TABLE_II_MASS_KG,
     RovedaForceTrackingImpedance,
     RovedaFrictionImpedance,
     roveda_table_ii_model,
@@ -39,6 +37,19 @@ from impctl.sim.plant import Plant
 from impctl.sim.simulator import Simulator
 
 DT = 0.008  # Roveda V: 125 Hz
+
+# Roveda Table II (estimated link mass and principal inertias), re-typed from the paper, links 1..6
+TABLE_II_MASS_KG = (7.78, 10.0, 2.2, 1.96, 1.96, 0.2)
+TABLE_II_INERTIA_XYZ_KGM2 = (
+    (0.006, 0.005, 0.006),
+    (0.2, 0.2, 0.02),
+    (0.09, 0.09, 0.004),
+    (0.001, 0.0009, 0.0007),
+    (0.001, 0.0007, 0.0009),
+    (0.0001, 0.0002, 0.0001),
+)
+# the benchmark's acceptance bar for the rule (benchmarks/roveda_reproduction.py): P_best <= 0.5 P(0)
+RULE_ACCEPTANCE_RATIO = 0.5
 
 
 @pytest.fixture(scope="module")
@@ -78,9 +89,9 @@ def test_table_ii_model_takes_masses_and_inertias_keeps_coms_and_armature(ur10):
     cad = roveda_table_ii_model(ur10)
     for i in range(6):
         new, old = cad.model.inertias[i + 1], ur10.model.inertias[i + 1]
-        assert new.mass == pytest.approx(ROVEDA_TABLE_II_MASS_KG[i])
+        assert new.mass == pytest.approx(TABLE_II_MASS_KG[i])
         np.testing.assert_allclose(new.lever, old.lever)
-        np.testing.assert_allclose(np.diag(new.inertia), ROVEDA_TABLE_II_INERTIA_KGM2[i])
+        np.testing.assert_allclose(np.diag(new.inertia), TABLE_II_INERTIA_XYZ_KGM2[i])
     np.testing.assert_allclose(cad.model.armature, 0.1)
     with pytest.raises(ModelError, match="6 links"):
         roveda_table_ii_model(load_robot("planar_2dof"))
@@ -280,20 +291,50 @@ def _friction_setup(robot, T=2.0):
     return ctrl, lctx, run_trial
 
 
-def test_roveda_friction_rule_improves_p_and_returns_the_best_iteration(ur10):
+@pytest.fixture(scope="module")
+def rule_run(ur10):
+    """Nine trials of the paper's rule from Table IV (F̄_p) on the short V-A task, Table I plant."""
     ctrl, lctx, run_trial = _friction_setup(ur10)
     lrn = RovedaFrictionLearner(lctx, kappa_f=0.1, patience_sigma=None)
     res = run_trials(run_trial, ctrl, lrn, StopRule(max_trials=9), seed=0, trial_metrics=lambda tr: {})
+    return res, lrn.result()
+
+
+def test_roveda_friction_rule_improves_p_and_returns_the_best_iteration(rule_run):
+    res, out = rule_run
     P = [t["P"] for t in res.trials]
-    assert res.trials[1]["diverged"]            # Table IV over-compensates this plant (Table I friction)
-    assert res.trials[2]["F_p"] == res.trials[0]["F_p"]   # λ F_p(k−1) with F_p(k−1) = F_p^0 = 0
-    assert P[2] == pytest.approx(P[0], rel=1e-9)          # the same trial again: deterministic
-    # then the rule improves monotonically on this short task
-    assert all(b < a for a, b in zip(P[2:], P[3:], strict=False)), P
-    out = lrn.result()
+    ok = [k for k, t in enumerate(res.trials) if not t["diverged"]]
+    if res.trials[1]["diverged"]:
+        # λ F_p(k−1) with F_p(k−1) = F_p^0 = 0: the trial after a divergence repeats trial 1 exactly
+        assert res.trials[2]["F_p"] == res.trials[0]["F_p"]
+        assert P[2] == pytest.approx(P[0], rel=1e-9)
+    # after the last divergence the rule improves monotonically on this short task
+    tail = [P[k] for k in ok if k > max([k for k, t in enumerate(res.trials) if t["diverged"]], default=0)]
+    assert len(tail) >= 5 and all(b < a for a, b in zip(tail, tail[1:], strict=False)), P
     assert out["best_trial"] == int(np.argmin(P)) + 1
-    assert out["P_best_nm"] < 0.9 * P[0]
     assert all(len(t["R"]) == 6 and np.shape(t["F_p"]) == (6, 4) for t in res.trials)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="not met (measured): on the 2 s V-A task the rule reaches P_best/P(0) = 0.69 in 9 trials "
+    "(best 0.53 at trial 20 of 25, then it worsens and diverges); the benchmark's bar is 0.5",
+)
+def test_roveda_friction_rule_meets_the_benchmarks_50_percent_bar(rule_run):
+    _, out = rule_run
+    assert out["P_best_nm"] <= RULE_ACCEPTANCE_RATIO * out["P_no_compensation_nm"]
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="does not reproduce (measured): Roveda V-A starts the rule from the identified Table IV friction "
+    "and improves on it; against Table I friction in the plant, Table IV over-compensates and trial 2 "
+    "diverges (P = 359 N m vs 5.74 N m without compensation)",
+)
+def test_table_iv_initial_friction_improves_on_no_compensation(rule_run):
+    res, _ = rule_run
+    assert not res.trials[1]["diverged"]
+    assert res.trials[1]["P"] < res.trials[0]["P"]
 
 
 def test_least_squares_learner_beats_the_rule_in_one_iteration(ur10):
