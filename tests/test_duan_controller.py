@@ -122,13 +122,20 @@ def test_a_profile_failing_the_stability_check_is_refused(wam):
     robot, q0 = wam
     ctx, _ = _context(robot, q0, 1.0)
     with pytest.raises(InvalidGains, match="refused before execution"):
-        DuanUnified(ctx, demonstration={**FAST_DEMO, "ramp_s": 0.05, "sample_rate_hz": 500.0})
+        DuanUnified(ctx, demonstration={**FAST_DEMO, "ramp_s": 0.05, "sample_rate_hz": 500.0}, seed=0)
 
 
 def test_demonstration_keys_are_checked(wam):
     robot, q0 = wam
     ctx, _ = _context(robot, q0, 1.0)
     with pytest.raises(ScenarioError, match=r"unknown key\(s\) \['ramp'\].*valid keys"):
-        DuanUnified(ctx, demonstration={"kind": "doll_box", "ramp": 1.0})
+        DuanUnified(ctx, demonstration={"kind": "doll_box", "ramp": 1.0}, seed=0)
     with pytest.raises(ScenarioError, match="expected kind one of"):
-        DuanUnified(ctx, demonstration={"kind": "dolls"})
+        DuanUnified(ctx, demonstration={"kind": "dolls"}, seed=0)
+
+
+def test_a_controller_without_a_seeded_generator_is_refused(wam):
+    robot, q0 = wam
+    ctx, _ = _context(robot, q0, 1.0)
+    with pytest.raises(InvalidGains, match="give controller.params.seed or a seeded ControllerContext.rng"):
+        DuanUnified(ctx, demonstration=FAST_DEMO)

@@ -147,7 +147,12 @@ class DuanUnified(Controller):
             raise InvalidGains(f"controller.params.nullspace_damping_nms must be >= 0, got {nullspace_damping_nms}")
         # randomness: the explicit seed if given, else the scenario's seeded generator
         ctx_rng = getattr(context, "rng", None)
-        rng = np.random.default_rng(seed) if seed is not None or ctx_rng is None else ctx_rng
+        if seed is None and ctx_rng is None:
+            # an unseeded draw would make the teacher, the ELM weights and so the stability check
+            # differ from run to run
+            raise InvalidGains("duan_unified draws random numbers (teacher noise, ELM weights): give "
+                               "controller.params.seed or a seeded ControllerContext.rng")
+        rng = np.random.default_rng(seed) if seed is not None else ctx_rng
         teacher_rng, motion_rng = rng.spawn(2)
 
         # 1. demonstrations
