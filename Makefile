@@ -6,13 +6,19 @@ STAMP := $(VENV)/.installed
 
 .PHONY: demo test lint bench clean browser
 
+# one-line notices per step: pip runs --quiet, so nothing is silent without them
 $(STAMP): pyproject.toml
+	@echo "[1/3] creating the virtual environment $(VENV) (a few seconds)"
 	$(PYTHON) -m venv $(VENV)
+	@echo "[2/3] upgrading pip (about 10 s)"
 	$(BIN)/python -m pip install --quiet --upgrade pip
+	@echo "[3/3] installing impctl with its dependencies and the dev extra: pinocchio, example-robot-data, numpy, scipy, meshcat, matplotlib, ... (about 2 min the first time, faster from pip's cache)"
 	$(BIN)/python -m pip install --quiet -e '.[dev]'
 	touch $(STAMP)
+	@echo "installed into $(VENV)"
 
 demo: $(STAMP)
+	@echo "running scenarios/ur10_force_tracking.yaml (about 10 s) -> results/ur10_force_tracking/"
 	$(BIN)/impctl run scenarios/ur10_force_tracking.yaml --out results/ur10_force_tracking
 
 # Debian's Chromium + ChromeDriver for the real-browser test (installed when missing and root).

@@ -2,6 +2,10 @@
 
 Bad input exits with status 2 and one clear message on stderr (no traceback). A learning
 run stops after the current trial on Ctrl-C and keeps what finished (status ``stopped``).
+
+Identification scenarios (a scenario with an ``identification:`` section) are accepted by
+every command that takes a scenario: ``run`` and ``identify`` identify the robot (same
+outputs), ``validate`` checks the file without generating data; ``--set`` works for all three.
 """
 
 from __future__ import annotations
@@ -54,8 +58,7 @@ def _cmd_run(args) -> int:
     from .scenario import is_identification_scenario, load_scenario
 
     if is_identification_scenario(args.scenario):
-        if args.set:
-            raise ImpctlError("--set is not supported for identification scenarios; edit the file")
+        # one rule for run / validate / identify: all accept an identification scenario
         args.source = args.scenario
         return _cmd_identify(args)
 
@@ -96,8 +99,15 @@ def _cmd_run(args) -> int:
 
 
 def _cmd_validate(args) -> int:
-    from .scenario import load_scenario
+    from .scenario import is_identification_scenario, load_scenario, resolve_scenario_path
 
+    if is_identification_scenario(args.scenario):
+        from .identification import check_identification_scenario
+
+        checked = check_identification_scenario(resolve_scenario_path(args.scenario), args.set or [])
+        print(f"{args.scenario}: valid ({checked['name']}, identification scenario: "
+              "impctl run or impctl identify runs it)")
+        return EXIT_OK
     scenario = load_scenario(args.scenario, args.set or [])
     print(f"{args.scenario}: valid ({scenario.name})")
     return EXIT_OK
@@ -108,6 +118,10 @@ def _cmd_list(args) -> int:
     from .model import available_robots
     from .resources import bundled_scenarios
 
+    if args.scenarios:  # names only, one a line: for s in $(impctl list --scenarios); do ...
+        for name in bundled_scenarios():
+            print(name)
+        return EXIT_OK
     print("robots:")
     for name, source in available_robots().items():
         print(f"  {name:14s} {source}")
@@ -142,7 +156,14 @@ def _cmd_identify(args) -> int:
 
         source = resolve_scenario_path(args.source)
     out = Path(args.out) if args.out else Path("results") / f"identify_{source.stem}"
-    summary = identify_from_source(source, out, seed=args.seed)
+    t0 = time.perf_counter()
+
+    def progress(phase: str) -> None:  # phases on stderr with the elapsed time: nothing silent
+        sys.stderr.write(f"identify [{time.perf_counter() - t0:6.1f} s] {phase}\n")
+        sys.stderr.flush()
+
+    summary = identify_from_source(source, out, seed=args.seed, overrides=args.set or [], progress=progress)
+    progress("done")
     for key, value in summary.items():
         if isinstance(value, (int, float, str)) and not isinstance(value, bool):
             print(f"  {key}: {value}")
@@ -156,27 +177,49 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="impctl", description="Learning and adaptive impedance control toolkit")
     parser.add_argument("--version", action="version", version=f"impctl {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
-    p = sub.add_parser("run", help="run a scenario and write results")
-    p.add_argument("scenario", help="scenario YAML file or bundled scenario name")
-    p.add_argument("--out", help="results directory (default results/<name>)")
-    p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario key (repeatable)")
-    p.add_argument("--seed", type=int, help="override the scenario seed")
-    p.add_argument("--no-viewer", action="store_true", help="do not write viewer.html")
+    set_help = ("override a scenario key, e.g. --set simulation.duration_s=2 or --set learner.trials=3; "
+                "VALUE is parsed as YAML and checked like the file (repeatable)")
+    scenario_help = "scenario YAML file or bundled scenario name (see: impctl list --scenarios)"
+    p = sub.add_parser("run", help="run a scenario and write results (an identification scenario: as identify)",
+                       description="Run a scenario and write summary.json, trajectory.npz, plots and "
+                       "viewer.html to the results directory. An identification scenario is identified "
+                       "(the same as impctl identify).")
+    p.add_argument("scenario", help=scenario_help)
+    p.add_argument("--out", metavar="DIR", help="results directory (default results/<scenario name>)")
+    p.add_argument("--set", action="append", metavar="KEY=VALUE", help=set_help)
+    p.add_argument("--seed", type=int, metavar="N", help="override the scenario's seed (a non-negative integer)")
+    p.add_argument("--no-viewer", action="store_true",
+                   help="do not write viewer.html (written by default: first, best and last trials)")
     p.set_defaults(func=_cmd_run)
-    p = sub.add_parser("validate", help="check a scenario without running it")
-    p.add_argument("scenario")
-    p.add_argument("--set", action="append", metavar="KEY=VALUE")
+    p = sub.add_parser("validate", help="check a scenario without running it",
+                       description="Check a scenario (with its --set overrides) without running it; "
+                       "exit 0 when valid, 2 with the file, key and reason otherwise. An identification "
+                       "scenario is checked without generating data.")
+    p.add_argument("scenario", help=scenario_help)
+    p.add_argument("--set", action="append", metavar="KEY=VALUE", help=set_help)
     p.set_defaults(func=_cmd_validate)
-    p = sub.add_parser("list", help="bundled robots, scenarios, controllers and learners")
+    p = sub.add_parser("list", help="bundled robots, scenarios, controllers and learners",
+                       description="List the bundled robots, scenarios, controllers and learners.")
+    p.add_argument("--scenarios", action="store_true",
+                   help="print only the bundled scenario names, one a line (for shell loops)")
     p.set_defaults(func=_cmd_list)
-    p = sub.add_parser("view", help="serve a results directory's scene live on 127.0.0.1")
-    p.add_argument("dir")
-    p.add_argument("--no-browser", action="store_true")
+    p = sub.add_parser("view", help="serve a results directory's scene live on 127.0.0.1",
+                       description="Serve the 3-D scene of a results directory (summary.json and "
+                       "trajectory.npz, written by impctl run) on 127.0.0.1 until Ctrl-C.")
+    p.add_argument("dir", help="results directory written by impctl run (holds summary.json and trajectory.npz)")
+    p.add_argument("--no-browser", action="store_true", help="print the URL but do not open a web browser")
     p.set_defaults(func=_cmd_view)
-    p = sub.add_parser("identify", help="identify dynamics from a scenario or a robot log")
-    p.add_argument("source", help="scenario YAML or CSV/NPZ log")
-    p.add_argument("--out")
-    p.add_argument("--seed", type=int)
+    p = sub.add_parser("identify", help="identify dynamics from a scenario or a robot log",
+                       description="Identify a robot's dynamic parameters from an identification "
+                       "scenario (simulated data) or a recorded CSV/NPZ log; writes the model file, "
+                       "parameters, validation report and plots. Phases are reported on stderr.")
+    p.add_argument("source", help="identification scenario (YAML file or bundled name) or a CSV/NPZ robot log")
+    p.add_argument("--out", metavar="DIR", help="results directory (default results/identify_<source name>)")
+    p.add_argument("--set", action="append", metavar="KEY=VALUE",
+                   help="override a key of an identification scenario, e.g. "
+                   "--set identification.training.duration_s=10 (repeatable; not for logs)")
+    p.add_argument("--seed", type=int, metavar="N",
+                   help="override the scenario's seed (a non-negative integer; a log uses no randomness)")
     p.set_defaults(func=_cmd_identify)
     return parser
 

@@ -241,16 +241,17 @@ def _plots(out_dir: Path, result: RunResult) -> list[Path]:
 
 
 def _viewer(out_dir: Path, exp: Experiment, result: RunResult) -> list[Path]:
-    from .viewing import environment_for_viewer, trial_labels
+    from .viewing import environment_for_viewer, trial_labels, viewer_trials
     from .viz.viewer import write_viewer_html  # meshcat: imported only when a page is written
 
     resolved = exp.scenario.resolved
+    shown = viewer_trials(result.summary, result.trajectories)  # first, best, last
     path = write_viewer_html(
         out_dir / "viewer.html",
         exp.robot,
-        result.trajectories,
+        shown,
         environment=environment_for_viewer(resolved, exp.tool_position0_m),
         title=exp.scenario.name,
-        labels=trial_labels(result.summary, result.trajectories),
+        labels=trial_labels(result.summary, shown),
     )
     return [Path(path)]

@@ -29,9 +29,13 @@ def robot_from_resolved(resolved: dict, base_dir: Path | None = None) -> RobotMo
 
 
 def environment_for_viewer(resolved: dict, tool_position0_m) -> dict:
-    """The environment section with the surface point resolved to world coordinates (m)."""
+    """The environment section with the surface point resolved to world coordinates (m).
+
+    Only surfaces (``plane``, ``moving_plane``) have a point; ``free`` and ``force_pulses``
+    (external pushes at the tool, no surface) pass through unchanged.
+    """
     env = dict(resolved.get("environment") or {"kind": "free"})
-    if env.get("kind", "free") != "free":
+    if env.get("kind", "free") in ("plane", "moving_plane"):
         if env.get("point_m") is not None:
             env["point_resolved_m"] = list(env["point_m"])
         else:
@@ -56,6 +60,21 @@ def trial_labels(summary: dict, keys) -> dict[str, str]:
     return labels
 
 
+def viewer_trials(summary: dict, trajectories: dict[str, Trajectory]) -> dict[str, Trajectory]:
+    """The trials the viewer shows: the first, best and last of a learning run (all of a single run).
+
+    A run that keeps every trial (``learner.keep_trials: all``, e.g. for the papers' Figs. 2-4)
+    still shows only these three in the browser, so the page stays small and quick to load.
+    """
+    trials = summary.get("trials") or []
+    if not trials:
+        return dict(trajectories)
+    wanted = {trials[0]["k"], trials[-1]["k"], summary.get("metrics", {}).get("best_trial")}
+    chosen = {key: traj for key, traj in trajectories.items()
+              if key.startswith("trial_") and int(key.split("_")[1]) in wanted}
+    return chosen or dict(trajectories)
+
+
 def load_results(results_dir: Path) -> tuple[dict, dict[str, Trajectory]]:
     results_dir = Path(results_dir)
     summary_path, traj_path = results_dir / "summary.json", results_dir / "trajectory.npz"
@@ -73,6 +92,7 @@ def load_results(results_dir: Path) -> tuple[dict, dict[str, Trajectory]]:
 def view_results(results_dir: Path, *, open_browser: bool = True, host: str = "127.0.0.1") -> str:
     """Serve a results directory's scene live on the loopback interface; returns the URL."""
     summary, trajectories = load_results(results_dir)
+    trajectories = viewer_trials(summary, trajectories)
     resolved = summary["scenario"]
     robot = robot_from_resolved(resolved)
     first = next(iter(trajectories.values()))

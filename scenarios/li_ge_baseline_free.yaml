@@ -46,4 +46,4 @@ simulation:
   control_dt_s: 0.001
 outputs:
   plots: true
-  viewer: false
+  viewer: true

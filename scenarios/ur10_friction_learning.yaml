@@ -64,4 +64,4 @@ simulation:
   control_dt_s: 0.008                 # 125 Hz, as the paper's UR10 controller
 outputs:
   plots: true
-  viewer: false
+  viewer: true

@@ -129,11 +129,26 @@ def test_set_overrides_go_through_validation(capsys):
     assert s.resolved["plant"]["sensors"]["force_noise_n"] == 0.0
 
 
-def test_identification_scenarios_point_to_identify(capsys):
+def test_identification_scenarios_one_rule_for_run_validate_identify(tmp_path, capsys):
+    """Every command that takes a scenario accepts an identification scenario (README)."""
     path = bundled_scenarios()["ur10_identification"]
-    assert cli_error(["validate", str(path)], capsys) == (
-        f"impctl: error: {path}: this is an identification scenario (it has an 'identification' section): "
-        f"run it with: impctl identify {path}"
+    assert main(["validate", str(path)]) == 0
+    assert "valid (ur10_identification, identification scenario" in capsys.readouterr().out
+    assert main(["validate", "ur10_identification", "--set", "identification.training.duration_s=5"]) == 0
+    capsys.readouterr()
+    # validate runs the identification's own checks (without generating data)
+    assert cli_error(["validate", str(path), "--set", "identification.model.method=magic"], capsys) == (
+        f"impctl: error: {path}: identification.model.method: expected one of ols, wls, "
+        "physically_consistent, roveda_mass_com, got 'magic'"
+    )
+    assert cli_error(["run", str(path), "--set", "identification.bogus=1"], capsys) == (
+        f"impctl: error: {path}: identification: unknown key(s) bogus; valid keys: nominal, training, "
+        "validation, data, measurement, model"
+    )
+    log = tmp_path / "log.csv"
+    log.write_text("")
+    assert cli_error(["identify", str(log), "--set", "seed=1"], capsys) == (
+        f"impctl: error: {log}: --set applies to scenarios, not to a log"
     )
     missing = "identified:/nonexistent/model.yaml"
     assert cli_error(["validate", str(QUICKSTART), "--set", f"controller.model={missing}"], capsys) == (
@@ -193,43 +208,36 @@ def test_console_script_exit_code(tmp_path):
     assert proc.stderr.strip() == f"impctl: error: {f}: simulation.duration_s: must be > 0, got -1"
 
 
-@pytest.mark.parametrize("name", sorted(bundled_scenarios()))
-def test_every_bundled_scenario_runs(name, tmp_path):
-    """Each bundled scenario validates and runs (learning runs: 2 trials here; full runs in benchmarks/)."""
-    overrides = []
-    raw = yaml.safe_load(bundled_scenarios()[name].read_text())
-    if "identification" in raw:
-        from impctl.identification import identify_from_source
+def test_identified_model_presses_what_the_nominal_misses(tmp_path):
+    """ur10_identification at full length; the identified model granted to the quickstart.
 
-        summary = identify_from_source(bundled_scenarios()[name], tmp_path)
-        assert summary["n_base_parameters"] > 0
-        # the identified model, granted to the quickstart's controller on the SAME true plant
-        # (armature, perturbed masses, CoMs and inertias, friction) presses with the 10 N that
-        # the nominal URDF model misses; the identified friction is compensated too
-        plant = raw["plant"]["perturbation"]
-        same_plant = [
-            f"robot.armature_kgm2={raw['robot']['armature_kgm2']}",
-            f"plant.perturbation.mass_scale={plant['mass_scale']}",
-            f"plant.perturbation.com_offset_m={plant['com_offset_m']}",
-            f"plant.perturbation.inertia_scale={plant['inertia_scale']}",
-            f"plant.friction={raw['plant']['friction']}",
-        ]
-        forces = {}
-        for model in (f"identified:{tmp_path / 'model.yaml'}", "nominal"):
-            s = load_scenario(QUICKSTART, [*same_plant, f"controller.model={model}"])
-            result = run_scenario(s, None, viewer=False, plots=False)
-            assert result.summary["status"] == "ok"
-            forces[model.split(":")[0]] = result.summary["metrics"]["force_final_n"]
-        assert forces["identified"] == pytest.approx(10.0, rel=0.03), forces
-        assert abs(forces["nominal"] - 10.0) > 3 * abs(forces["identified"] - 10.0), forces
-        return
-    if raw.get("learner"):
-        overrides.append("learner.trials=2")
-    result = run_scenario(
-        load_scenario(bundled_scenarios()[name], overrides), tmp_path, viewer=False, plots=False
-    )
-    assert result.summary["status"] in ("ok", "stopped"), result.summary.get("message")
-    assert (tmp_path / "summary.json").is_file()
+    (Every bundled scenario, with its default outputs, runs in test_bundled_scenarios.py.)
+    """
+    from impctl.identification import identify_from_source
+
+    path = bundled_scenarios()["ur10_identification"]
+    raw = yaml.safe_load(path.read_text())
+    summary = identify_from_source(path, tmp_path)
+    assert summary["n_base_parameters"] > 0
+    # the identified model, granted to the quickstart's controller on the SAME true plant
+    # (armature, perturbed masses, CoMs and inertias, friction) presses with the 10 N that
+    # the nominal URDF model misses; the identified friction is compensated too
+    plant = raw["plant"]["perturbation"]
+    same_plant = [
+        f"robot.armature_kgm2={raw['robot']['armature_kgm2']}",
+        f"plant.perturbation.mass_scale={plant['mass_scale']}",
+        f"plant.perturbation.com_offset_m={plant['com_offset_m']}",
+        f"plant.perturbation.inertia_scale={plant['inertia_scale']}",
+        f"plant.friction={raw['plant']['friction']}",
+    ]
+    forces = {}
+    for model in (f"identified:{tmp_path / 'model.yaml'}", "nominal"):
+        s = load_scenario(QUICKSTART, [*same_plant, f"controller.model={model}"])
+        result = run_scenario(s, None, viewer=False, plots=False)
+        assert result.summary["status"] == "ok"
+        forces[model.split(":")[0]] = result.summary["metrics"]["force_final_n"]
+    assert forces["identified"] == pytest.approx(10.0, rel=0.03), forces
+    assert abs(forces["nominal"] - 10.0) > 3 * abs(forces["identified"] - 10.0), forces
 
 
 def test_ctrl_c_stops_after_the_current_trial_and_keeps_results(tmp_path):

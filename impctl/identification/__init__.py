@@ -33,14 +33,21 @@ from .report import validation_metrics, write_report
 from .result import IdentificationResult
 
 
-def identify_from_source(source, out_dir, *, seed=None) -> dict:
+def identify_from_source(source, out_dir, *, seed=None, overrides=(), progress=None) -> dict:
     """See :func:`impctl.identification.pipeline.identify_from_source`.
 
     Imported lazily: it runs the simulator.
     """
     from .pipeline import identify_from_source as _impl
 
-    return _impl(source, out_dir, seed=seed)
+    return _impl(source, out_dir, seed=seed, overrides=overrides, progress=progress)
+
+
+def check_identification_scenario(source, overrides=(), *, seed=None) -> dict:
+    """See :func:`impctl.identification.pipeline.check_identification_scenario`."""
+    from .pipeline import check_identification_scenario as _impl
+
+    return _impl(source, overrides, seed=seed)
 
 
 __all__ = [
@@ -52,6 +59,7 @@ __all__ = [
     "base_structure",
     "build_regressor",
     "check_excitation",
+    "check_identification_scenario",
     "concatenate",
     "estimate_derivatives",
     "fourier_excitation",

@@ -30,7 +30,7 @@ from .nominal import nominal_model
 from .regressor import RegressorLayout
 from .report import plot_torques, validation_metrics, write_parameters, write_report
 
-__all__ = ["identify_from_source", "IDENTIFICATION_KEYS", "DEFAULTS"]
+__all__ = ["identify_from_source", "check_identification_scenario", "IDENTIFICATION_KEYS", "DEFAULTS"]
 
 _TOP_KEYS = ("name", "description", "seed", "robot", "plant", "simulation", "identification", "outputs")
 _ROBOT_KEYS = ("name", "urdf", "tool_frame", "gravity_mps2", "armature_kgm2", "q0", "v0")  # as scenario.py
@@ -306,8 +306,26 @@ def _build_plant(plant_cfg: dict, robot: RobotModel, file: str):
 # the entry point
 
 
-def identify_from_source(source: Path, out_dir: Path, *, seed: int | None = None) -> dict:
+def _quiet(phase: str) -> None:
+    pass
+
+
+def check_identification_scenario(source: Path, overrides=(), *, seed: int | None = None) -> dict:
+    """Check an identification scenario without generating data (``impctl validate``).
+
+    Runs every check :func:`identify_from_source` makes before its first simulation (keys,
+    robot, plant, references, methods); returns ``{"name", "robot"}``. Raises ScenarioError.
+    """
+    return _from_scenario(Path(source), None, seed, overrides=overrides, check_only=True)
+
+
+def identify_from_source(source: Path, out_dir: Path, *, seed: int | None = None, overrides=(),
+                         progress=None) -> dict:
     """Identify a robot from a scenario YAML or a CSV/NPZ log and write every output to ``out_dir``.
+
+    ``overrides``: ``KEY=VALUE`` assignments applied to a scenario before it is checked (as
+    ``impctl run --set``). ``progress``: called with a one-line description at the start of
+    each phase (data generation, fit, validation, report), e.g. by the CLI to print them.
 
     ``source``: a scenario (``.yaml``/``.yml``, with an ``identification:`` section; see
     :data:`IDENTIFICATION_KEYS` and docs/identification.md) or a log (``.csv``/``.npz``, see
@@ -332,11 +350,14 @@ def identify_from_source(source: Path, out_dir: Path, *, seed: int | None = None
     t_start = time.perf_counter()
     source = Path(source)
     out_dir = Path(out_dir)
+    progress = progress or _quiet
     suffix = source.suffix.lower()
     if suffix in (".yaml", ".yml"):
-        summary = _from_scenario(source, out_dir, seed)
+        summary = _from_scenario(source, out_dir, seed, overrides=overrides, progress=progress)
     elif suffix in (".csv", ".npz"):
-        summary = _from_log(source, out_dir)
+        if overrides:
+            raise ImpctlError(f"{source}: --set applies to scenarios, not to a log")
+        summary = _from_log(source, out_dir, progress)
     else:
         raise ImpctlError(f"impctl identify: expected a scenario (.yaml) or a log (.csv, .npz), got {str(source)!r}")
     summary["elapsed_s"] = time.perf_counter() - t_start
@@ -352,7 +373,8 @@ def _json_default(obj):
     return str(obj)
 
 
-def _from_log(source: Path, out_dir: Path) -> dict:
+def _from_log(source: Path, out_dir: Path, progress) -> dict:
+    progress(f"data: reading the log {source}")
     data = load_log(source)
     if not data.robot:
         raise LogFormatError(
@@ -378,10 +400,14 @@ def _from_log(source: Path, out_dir: Path) -> dict:
             "data_notes": data.notes,
         },
         noise_sigma=None,
+        progress=progress,
     )
 
 
-def _from_scenario(source: Path, out_dir: Path, seed_override: int | None) -> dict:
+def _from_scenario(source: Path, out_dir: Path | None, seed_override: int | None, *, overrides=(),
+                   progress=_quiet, check_only: bool = False) -> dict:
+    from ..scenario import apply_override
+
     file = str(source)
     try:
         doc = yaml.safe_load(source.read_text())
@@ -389,6 +415,9 @@ def _from_scenario(source: Path, out_dir: Path, seed_override: int | None) -> di
         raise ScenarioError(f"cannot read the scenario: {exc}", file=file) from None
     except yaml.YAMLError as exc:
         raise ScenarioError(f"not valid YAML: {exc}", file=file) from None
+    if isinstance(doc, dict):
+        for assignment in overrides:
+            apply_override(doc, assignment, file)
     doc = _mapping(doc, file, "(top level)", _TOP_KEYS)
     if "identification" not in doc:
         raise _err(file, "identification", "an identification scenario needs an 'identification:' section")
@@ -482,6 +511,10 @@ def _from_scenario(source: Path, out_dir: Path, seed_override: int | None) -> di
             f"identification.{phase_name}.reference",
             default_q0=rcfg.get("q0", "home"),
         )
+        if check_only:
+            continue
+        how = "inverse dynamics" if dcfg["source"] == "inverse_dynamics" else "closed loop"
+        progress(f"data generation: {phase_name} ({how}, {duration:g} s simulated)")
         check = check_excitation(
             robot, ref, duration, sample_rate_hz=100.0, layout=RegressorLayout(robot.nv, friction="none")
         )
@@ -530,6 +563,8 @@ def _from_scenario(source: Path, out_dir: Path, seed_override: int | None) -> di
                 sample_rate_hz=dcfg["sample_rate_hz"],
                 source=f"closed loop, {phase_name}",
             )
+    if check_only:
+        return {"name": doc.get("name", source.stem), "robot": robot.name}
     sigma = _noise_sigma(mcfg, robot.nv)
     extra_notes = []
     if sigma is not None and dcfg["source"] == "closed_loop" and dcfg["derivatives"] == "filter":
@@ -557,6 +592,7 @@ def _from_scenario(source: Path, out_dir: Path, seed_override: int | None) -> di
         },
         noise_sigma=sigma,
         nominal_for_prior=nominal,
+        progress=progress,
     )
 
 
@@ -580,6 +616,7 @@ def _run(
     meta: dict,
     noise_sigma,
     nominal_for_prior: RobotModel | None = None,
+    progress=_quiet,
 ) -> dict:
     out_dir.mkdir(parents=True, exist_ok=True)
     kwargs = dict(
@@ -591,7 +628,10 @@ def _run(
         regularization=float(model_cfg["regularization"]),
     )
     # the regressor's kinematics come from the nominal model (same kinematics as the robot)
+    progress(f"fit: {model_cfg['method']} on {train.n_samples} training samples")
     result = identify(train, nominal, method=model_cfg["method"], **kwargs)
+    progress(f"validation: predicting {val.n_samples} validation samples"
+             + (f", comparing with {', '.join(model_cfg['compare'])}" if model_cfg.get("compare") else ""))
     pred_val = result.predict_data(val)
     pred_train = result.predict_data(train)
     vmet = validation_metrics(val.tau, pred_val)
@@ -607,6 +647,7 @@ def _run(
         comparisons[f"{r_other.method} (validation)"] = validation_metrics(val.tau, r_other.predict_data(val))
     nominal_pred = _nominal_prediction(nominal, val)
     comparisons["nominal model, no friction (validation)"] = validation_metrics(val.tau, nominal_pred)
+    progress(f"report: writing parameters, model file, validation report{' and plots' if plots else ''}")
     files = {}
     files["parameters"] = str(out_dir / "identified_parameters.yaml")
     write_parameters(files["parameters"], result, {"source": meta["source"]})

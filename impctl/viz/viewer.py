@@ -252,13 +252,15 @@ def build_scene(robot: RobotModel, trajectories: dict[str, Trajectory], *, envir
     labels = labels or {}
     env = dict(environment or {"kind": "free"})
     kind = env.get("kind", "free")
-    if kind not in ("free", "plane", "moving_plane"):
+    if kind not in ("free", "plane", "moving_plane", "force_pulses"):
         raise ImpctlError(
-            f"viewer: environment kind {kind!r} not drawable; accepted: free, plane, moving_plane")
+            f"viewer: environment kind {kind!r} not drawable; accepted: free, plane, moving_plane, force_pulses")
 
     rec = _RecordingWindow()
     vis = meshcat.Visualizer(window=rec)
     notes: list[str] = []
+    if kind == "force_pulses":  # pushes applied at the tool: no surface to draw, the force arrow shows them
+        notes.append("external force pulses at the tool (no contact surface); the force arrow shows them")
 
     # --- robot -------------------------------------------------------------------------------
     _, visual_model = robot.geometry_models()
