@@ -40,7 +40,8 @@ class JointStateSensor:
     """Measured (q, v) = true + N(0, σ²) per component; σ_q in rad, σ_v in rad/s.
 
     The noise of a whole trial is drawn at :meth:`reset` (one vectorised draw from the
-    trial's generator, so a trial's noise depends only on the seed), then read per sample.
+    trial's generator, so a trial's noise depends only on the seed), then read per sample;
+    a trial longer than announced draws the next block from the same generator.
     """
 
     def __init__(self, nq: int, nv: int, position_noise_rad: float = 0.0, velocity_noise_radps: float = 0.0):
@@ -50,20 +51,30 @@ class JointStateSensor:
         self.sq, self.sv = float(position_noise_rad), float(velocity_noise_radps)
         self.exact = self.sq == 0.0 and self.sv == 0.0
         self._nq_noise = self._nv_noise = None
-        self._k = 0
+        self._k, self._n_block = 0, -1  # no noise until reset() hands over a generator
 
     def reset(self, rng: np.random.Generator, n_samples: int = 1):
+        """Draw the noise of ``n_samples`` samples from ``rng`` (the next block is drawn from the
+        same generator when a trial runs longer)."""
         self._k = 0
-        self._nq_noise = rng.normal(0.0, self.sq, (n_samples, self.nq)) if self.sq > 0 else None
-        self._nv_noise = rng.normal(0.0, self.sv, (n_samples, self.nv)) if self.sv > 0 else None
+        self._rng, self._n_block = rng, max(1, int(n_samples))
+        self._draw()
+
+    def _draw(self):
+        n, rng = self._n_block, self._rng
+        self._nq_noise = rng.normal(0.0, self.sq, (n, self.nq)) if self.sq > 0 else None
+        self._nv_noise = rng.normal(0.0, self.sv, (n, self.nv)) if self.sv > 0 else None
 
     def measure(self, q: np.ndarray, v: np.ndarray):
         k = self._k
+        if k == self._n_block:
+            self._draw()
+            k = 0
         self._k = k + 1
         if self._nq_noise is not None:
-            q = q + self._nq_noise[k % len(self._nq_noise)]
+            q = q + self._nq_noise[k]
         if self._nv_noise is not None:
-            v = v + self._nv_noise[k % len(self._nv_noise)]
+            v = v + self._nv_noise[k]
         return q, v
 
 
@@ -93,22 +104,30 @@ class ForceTorqueSensor:
         self.filter = LowPass(cutoff_hz, dt_s, 6)
         self.exact = self.noise_n == 0.0 and self.filter.alpha >= 1.0
         self._noise = None
-        self._k = 0
+        self._k, self._n_block = 0, -1  # no noise until reset() hands over a generator
 
     def reset(self, rng: np.random.Generator, n_samples: int = 1):
         """Restart the filter and draw the trial's noise (n_samples × 6) from ``rng``."""
         self.filter.reset()
         self._k = 0
+        self._rng, self._n_block = rng, max(1, int(n_samples))
+        self._draw()
+
+    def _draw(self):
+        n, rng = self._n_block, self._rng
         self._noise = None
         if self.noise_n > 0.0:
             if self.kind == "gaussian":
-                self._noise = rng.normal(0.0, self.noise_n, (n_samples, 6)) * self.scale
+                self._noise = rng.normal(0.0, self.noise_n, (n, 6)) * self.scale
             else:
-                self._noise = rng.uniform(-self.noise_n, self.noise_n, (n_samples, 6)) * self.scale
+                self._noise = rng.uniform(-self.noise_n, self.noise_n, (n, 6)) * self.scale
 
     def measure(self, wrench: np.ndarray) -> np.ndarray:
         k = self._k
+        if k == self._n_block:
+            self._draw()
+            k = 0
         self._k = k + 1
         if self._noise is not None:
-            wrench = wrench + self._noise[k % len(self._noise)]
+            wrench = wrench + self._noise[k]
         return self.filter(wrench)

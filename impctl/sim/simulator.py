@@ -1,4 +1,16 @@
-"""The closed-loop simulator: rates, the loop, and the divergence policy.
+"""The closed-loop simulator: a step API (``reset``/``step``), rates, and the divergence policy.
+
+The core is the step API that a caller outside impctl uses (an external policy, an RL
+library, a hardware-in-the-loop bridge)::
+
+    sim = Simulator(plant, environment, physics_dt_s=1e-3, control_dt_s=1e-3)
+    obs = sim.reset(q0, seed=0)                # Observation at t = 0
+    while obs.status == "ok" and obs.t < 1.0:
+        tau = my_policy(obs.q, obs.v, obs.wrench)
+        obs = sim.step(tau)                    # one control period later
+
+:meth:`Simulator.run` is a loop over the same two calls with a :class:`Controller` and a
+reference, recording a :class:`Trajectory`.
 
 ``control_dt`` must be an integer multiple of ``physics_dt``: the controller's torque is
 held (zero-order hold) over ``control_dt / physics_dt`` physics steps. The simulator
@@ -7,6 +19,8 @@ and keeps the samples recorded until then (raise instead with ``divergence="rais
 """
 
 from __future__ import annotations
+
+from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -34,8 +48,43 @@ def check_timesteps(physics_dt: float, control_dt: float) -> int:
     return n
 
 
+class Observation(NamedTuple):
+    """What the step API returns: the MEASURED state at one control instant.
+
+    Fields: ``t`` time (s); ``q`` measured joint positions (rad), (nq,); ``v`` measured joint
+    velocities (rad/s), (nv,); ``wrench`` measured tool wrench, world axes [f N; μ N·m], (6,);
+    ``in_contact`` whether the environment touches the tool; ``status`` ``"ok"`` or
+    ``"diverged"``; ``message`` the reason when not ok. The arrays are the caller's to keep:
+    later steps never change them, and editing them does not touch the simulation.
+    """
+
+    t: float
+    q: np.ndarray
+    v: np.ndarray
+    wrench: np.ndarray
+    in_contact: bool
+    status: str
+    message: str
+
+
+class TrueState(NamedTuple):
+    """The simulator's TRUE state at the current instant (for logging and evaluation, never
+    for a controller): time (s), q (rad), v (rad/s), contact wrench [f N; μ N·m] (world axes),
+    tool position (m) and rotation (tool → world), the environment's internal state, and the
+    torque applied to the plant over the last control period (N·m; zeros before any step)."""
+
+    t: float
+    q: np.ndarray
+    v: np.ndarray
+    wrench: np.ndarray
+    tool_position_m: np.ndarray
+    tool_rotation: np.ndarray
+    env_state: np.ndarray
+    applied_torque_nm: np.ndarray
+
+
 class Simulator:
-    """Runs a controller against the plant and an environment for one trial.
+    """Steps the plant and an environment under commanded joint torques.
 
     Args:
         plant: the true robot (:class:`Plant`).
@@ -45,6 +94,10 @@ class Simulator:
         joint_sensor, force_sensor: measurement models (default: exact).
         velocity_bound_radps: ‖q̇‖ beyond this (or a non-finite state) counts as divergence (rad/s).
         divergence: ``"status"`` (end the trial, keep the data) or ``"raise"``.
+
+    Step API: :meth:`reset` → :class:`Observation`, then :meth:`step` (one control period,
+    torque held over the physics sub-steps) → :class:`Observation`. :meth:`true_state` gives
+    the truth for logging. :meth:`run` records a whole trial with a :class:`Controller`.
     """
 
     def __init__(
@@ -74,7 +127,169 @@ class Simulator:
         self.force_sensor = force_sensor or ForceTorqueSensor(dt_s=control_dt_s)
         self.velocity_bound = float(velocity_bound_radps)
         self.divergence = divergence
+        self._ready = False
+        self._status, self._message = "ok", ""
 
+    # --- the step API ----------------------------------------------------------------------------
+    def reset(
+        self,
+        q0=None,
+        v0=None,
+        *,
+        seed: int | None = None,
+        rng: np.random.Generator | None = None,
+        env_stiffness_scale: float = 1.0,
+        horizon_steps: int | None = None,
+    ) -> Observation:
+        """Start a trial at (q0 rad, v0 rad/s) (default: the robot's home configuration, at rest).
+
+        Sensor noise is drawn from ``rng``, or from ``np.random.default_rng(seed)`` (seed 0 when
+        neither is given: every run is reproducible). ``horizon_steps`` is how many control
+        samples to draw noise for at once (a trial's length; more are drawn when a trial runs
+        past it). Returns the :class:`Observation` at t = 0.
+        """
+        plant, env = self.plant, self.environment
+        nq, nv = plant.nq, plant.nv
+        q = np.array(plant.robot.q_home if q0 is None else q0, dtype=float)
+        v = np.zeros(nv) if v0 is None else np.array(v0, dtype=float)
+        if q.shape != (nq,) or v.shape != (nv,):
+            raise ImpctlError(f"initial state: expected q ({nq},) and v ({nv},), got {q.shape} and {v.shape}")
+        if rng is None:
+            rng = np.random.default_rng(0 if seed is None else seed)
+        elif seed is not None:
+            raise ImpctlError("reset: give a seed or a generator (rng), not both")
+        n_noise = 1024 if horizon_steps is None else int(horizon_steps)
+        if n_noise < 1:
+            raise ImpctlError(f"horizon_steps must be >= 1, got {horizon_steps}")
+        env.reset(env_stiffness_scale)
+        self.joint_sensor.reset(rng, n_noise)
+        self.force_sensor.reset(rng, n_noise)
+        self._q, self._v = q, v
+        self._k = 0
+        self._tau = np.zeros(nv)
+        self._wrench_true = np.zeros(6)
+        self._force_true = self._wrench_true[:3]
+        self._status, self._message = "ok", ""
+        self._ready = True
+        # bound once per trial: the step is the hot loop
+        self._free = env.is_free_space
+        self._joints_exact = self.joint_sensor.exact
+        self._wrench_exact = self.force_sensor.exact
+        self._bound2 = self.velocity_bound**2
+        self._zero6 = np.zeros(6)
+        self._pos, self._vel, self._rot = plant.contact_point_state(q, v)
+        if not self._free:
+            self._force_true[:] = env.force(self._pos, self._vel)
+        return self._observe()
+
+    def step(self, command) -> Observation:
+        """Apply joint torques (N·m, shape (nv,), or a :class:`Command`) for one control period.
+
+        The torque passes the actuator limits and is held over the physics sub-steps. Returns
+        the :class:`Observation` one control period later; its status is ``"diverged"`` when the
+        state left the velocity bound (or became non-finite), after which :meth:`reset` is needed.
+        """
+        if not self._ready:
+            raise ImpctlError(
+                "step() needs a running trial: call reset() first"
+                if self._status == "ok"
+                else f"the trial has ended ({self._status}: {self._message}); call reset()"
+            )
+        tau_cmd = command.tau if isinstance(command, tuple) else command
+        tau_cmd = np.asarray(tau_cmd, dtype=float)
+        plant = self.plant
+        if tau_cmd.shape != (plant.nv,):
+            raise ImpctlError(f"step: expected {plant.nv} joint torques (N·m), got shape {tau_cmd.shape}")
+        tau = plant.saturate(tau_cmd)
+        self._tau = tau
+        q, v = self._q, self._v
+        pos, vel, rot = self._pos, self._vel, self._rot
+        model = plant.model
+        env = self.environment
+        accel = plant.acceleration
+        contact_state = plant.contact_point_state
+        env_force = env.force
+        force_true = self._force_true
+        free = self._free
+        h = self.physics_dt
+        integrate = pin.integrate
+        use_rk4 = self.integrator == "rk4"
+        for _ in range(self.substeps):
+            if free:
+                if use_rk4:
+                    q, v = rk4(model, q, v, lambda qq, vv, tau=tau: accel(qq, vv, tau), h)
+                else:
+                    v = v + accel(q, v, tau) * h
+                    q = integrate(model, q, v * h)
+            else:
+                if use_rk4:
+
+                    def contact_accel(qq, vv, tau=tau):
+                        p2, v2, r2 = contact_state(qq, vv)
+                        f2 = env_force(p2, v2)
+                        return accel(qq, vv, tau, f2 if env.in_contact else None, r2)
+
+                    q, v = rk4(model, q, v, contact_accel, h)
+                    # the stages moved the environment's last force; its own (first-order)
+                    # step uses the force at the start of the step, as the Euler branch does
+                    env_force(pos, vel)
+                else:
+                    v = v + accel(q, v, tau, force_true if env.in_contact else None, rot) * h
+                    q = integrate(model, q, v * h)
+                env.advance(h)
+            pos, vel, rot = contact_state(q, v)
+            if not free:
+                force_true[:] = env_force(pos, vel)
+        self._q, self._v = q, v
+        self._pos, self._vel, self._rot = pos, vel, rot
+        self._k += 1
+        if not np.dot(v, v) < self._bound2:
+            t = self._k * self.control_dt
+            self._status = "diverged"
+            self._message = (
+                f"state diverged at t = {t:.4f} s: ‖q̇‖ = {float(np.sqrt(np.dot(v, v))):.3g} rad/s "
+                f"exceeds {self.velocity_bound:g} rad/s or is not finite"
+            )
+            self._ready = False
+            if self.divergence == "raise":
+                raise SimulationDiverged(self._message, time=t)
+        return self._observe()
+
+    def _observe(self) -> Observation:
+        q, v = self._q, self._v
+        # copies: a caller that edits its observation in place must not move the robot
+        # (read-only views would be cheaper here but make every Pinocchio call copy its input)
+        q, v = (q.copy(), v.copy()) if self._joints_exact else self.joint_sensor.measure(q, v)
+        if self._wrench_exact:
+            # the true wrench buffer is updated in place: a copy (a shared zero in free space)
+            wrench = self._zero6.copy() if self._free else self._wrench_true.copy()
+        else:
+            wrench = self.force_sensor.measure(self._wrench_true).copy()
+        return Observation(
+            self._k * self.control_dt, q, v, wrench, self.environment.in_contact, self._status, self._message
+        )
+
+    @property
+    def time(self) -> float:
+        """Simulated time of the current sample (s)."""
+        return self._k * self.control_dt if hasattr(self, "_k") else 0.0
+
+    def true_state(self) -> TrueState:
+        """The truth at the current instant (copies); see :class:`TrueState`."""
+        if not hasattr(self, "_q"):
+            raise ImpctlError("true_state() needs a trial: call reset() first")
+        return TrueState(
+            self._k * self.control_dt,
+            self._q.copy(),
+            self._v.copy(),
+            self._wrench_true.copy(),
+            np.array(self._pos),
+            np.array(self._rot),
+            np.array(self.environment.state()),
+            self._tau.copy(),
+        )
+
+    # --- a whole trial with a controller -------------------------------------------------------
     def run(
         self,
         controller: Controller,
@@ -87,22 +302,19 @@ class Simulator:
         env_stiffness_scale: float = 1.0,
         metadata: dict | None = None,
     ) -> Trajectory:
-        """Simulate one trial of ``duration_s`` from (q0, v0); returns the recorded :class:`Trajectory`."""
+        """Simulate one trial of ``duration_s`` from (q0, v0); returns the recorded :class:`Trajectory`.
+
+        A loop over :meth:`reset` and :meth:`step`: the controller sees each
+        :class:`Observation` (measured joints and wrench) and the reference's setpoint.
+        """
         plant, env = self.plant, self.environment
-        model = plant.model
         nq, nv = plant.nq, plant.nv
         n_steps = int(round(duration_s / self.control_dt))
         if n_steps < 1:
             raise ImpctlError(
                 f"duration ({duration_s} s) is shorter than one control step ({self.control_dt} s)"
             )
-        q = np.array(q0, dtype=float)
-        v = np.zeros(nv) if v0 is None else np.array(v0, dtype=float)
-        if q.shape != (nq,) or v.shape != (nv,):
-            raise ImpctlError(f"initial state: expected q ({nq},) and v ({nv},), got {q.shape} and {v.shape}")
-        env.reset(env_stiffness_scale)
-        self.joint_sensor.reset(rng, n_steps)
-        self.force_sensor.reset(rng, n_steps)
+        obs = self.reset(q0, v0, rng=rng, env_stiffness_scale=env_stiffness_scale, horizon_steps=n_steps)
         controller.reset()
         constant_info = {key: np.array(value, dtype=float) for key, value in controller.constant_info().items()}
 
@@ -119,58 +331,30 @@ class Simulator:
         n_env = len(env.state())
         log_env = np.zeros((n_steps, n_env))
         info_logs: dict[str, np.ndarray] = {}
-        if not self.joint_sensor.exact:
+        joints_exact = self._joints_exact
+        if not joints_exact:
             # what the sensors reported (learners must learn from these, not from the truth)
             info_logs["q_measured"] = log_qm = np.empty((n_steps, nq))
             info_logs["v_measured"] = log_vm = np.empty((n_steps, nv))
-
-        h = self.physics_dt
-        free = env.is_free_space
-        wrench_true = np.zeros(6)
-        force_true = wrench_true[:3]
-        substeps = self.substeps
-        bound2 = self.velocity_bound**2
-        status, message = "ok", ""
-        accel = plant.acceleration
-        saturate = plant.saturate
-        contact_state = plant.contact_point_state
-        env_force = env.force
-        env_advance = env.advance
-        step = controller.step
-        joints_exact = self.joint_sensor.exact
-        wrench_exact = self.force_sensor.exact
-        sense_joints = self.joint_sensor.measure
-        sense_wrench = self.force_sensor.measure
-        use_rk4 = self.integrator == "rk4"
-        integrate = pin.integrate
-        dot = np.dot
-
-        pos, vel, rot = contact_state(q, v)
-        if not free:
-            force_true[:] = env_force(pos, vel)
+        log_wrench = not (self._free and self._wrench_exact)
+        ctrl_step = controller.step
+        step = self.step
 
         k = 0
         for k in range(n_steps):
-            t = log_t[k]
-            log_q[k] = q
-            log_v[k] = v
-            log_pos[k] = pos
-            log_rot[k] = rot
+            log_q[k] = self._q
+            log_v[k] = self._v
+            log_pos[k] = self._pos
+            log_rot[k] = self._rot
             if n_env:
                 log_env[k] = env.state()
-            if joints_exact:
-                qm, vm = q, v
-            else:
-                qm, vm = sense_joints(q, v)
-                log_qm[k] = qm
-                log_vm[k] = vm
-            wm = wrench_true if wrench_exact else sense_wrench(wrench_true)
-            if not (free and wrench_exact):
-                log_wm[k] = wm
-                log_wt[k] = wrench_true
-            tau_cmd, info = step(t, qm, vm, (log_pd[k], log_vd[k], log_ad[k]), wm)
-            tau = saturate(tau_cmd)
-            log_tau[k] = tau
+            if not joints_exact:
+                log_qm[k] = obs.q
+                log_vm[k] = obs.v
+            if log_wrench:
+                log_wm[k] = obs.wrench
+                log_wt[k] = self._wrench_true
+            tau_cmd, info = ctrl_step(log_t[k], obs.q, obs.v, (log_pd[k], log_vd[k], log_ad[k]), obs.wrench)
             if info:
                 if k == 0:
                     for key, value in info.items():
@@ -179,44 +363,12 @@ class Simulator:
                         info_logs[key] = np.zeros((n_steps, *np.shape(value)))
                 for key, value in info.items():
                     info_logs[key][k] = value
-            for _ in range(substeps):
-                if free:
-                    if use_rk4:
-                        q, v = rk4(model, q, v, lambda qq, vv, tau=tau: accel(qq, vv, tau), h)
-                    else:
-                        v = v + accel(q, v, tau) * h
-                        q = integrate(model, q, v * h)
-                else:
-                    if use_rk4:
-
-                        def contact_accel(qq, vv, tau=tau):
-                            p2, v2, r2 = contact_state(qq, vv)
-                            f2 = env_force(p2, v2)
-                            return accel(qq, vv, tau, f2 if env.in_contact else None, r2)
-
-                        q, v = rk4(model, q, v, contact_accel, h)
-                        # the stages moved the environment's last force; its own (first-order)
-                        # step uses the force at the start of the step, as the Euler branch does
-                        env_force(pos, vel)
-                    else:
-                        v = v + accel(q, v, tau, force_true if env.in_contact else None, rot) * h
-                        q = integrate(model, q, v * h)
-                    env_advance(h)
-                pos, vel, rot = contact_state(q, v)
-                if not free:
-                    force_true[:] = env_force(pos, vel)
-            if not dot(v, v) < bound2:
-                status = "diverged"
-                vnorm = float(np.sqrt(dot(v, v)))
-                message = (
-                    f"state diverged at t = {t + self.control_dt:.4f} s: "
-                    f"‖q̇‖ = {vnorm:.3g} rad/s exceeds {self.velocity_bound:g} rad/s or is not finite"
-                )
-                if self.divergence == "raise":
-                    raise SimulationDiverged(message, time=t + self.control_dt)
+            obs = step(tau_cmd)
+            log_tau[k] = self._tau
+            if obs.status != "ok":
                 break
         n = k + 1
-        traj = Trajectory(
+        return Trajectory(
             t=log_t[:n],
             q=log_q[:n],
             v=log_v[:n],
@@ -233,8 +385,8 @@ class Simulator:
                 **{key: np.repeat(val[None], n, axis=0) for key, val in constant_info.items()},
                 **{key: val[:n] for key, val in info_logs.items()},
             },
-            status=status,
-            message=message,
+            status=self._status,
+            message=self._message,
             metadata={
                 "reference_space": reference.space,
                 "control_dt_s": self.control_dt,
@@ -244,4 +396,3 @@ class Simulator:
                 **(metadata or {}),
             },
         )
-        return traj
