@@ -1,6 +1,8 @@
 """``impctl`` command line: run | validate | list | view | identify.
 
-Bad input exits with status 2 and one clear message on stderr (no traceback). A learning
+Exit codes: 0 the run's status is ``ok`` (or ``stopped`` by Ctrl-C); 1 it ran and did not succeed
+(``degraded``, ``not_converged``, ``diverged``, ``failed``; see :mod:`impctl.outcome`); 2 it
+could not run: bad input exits with one clear message on stderr (no traceback). A learning
 run stops after the current trial on Ctrl-C and keeps what finished (status ``stopped``).
 
 Identification scenarios (a scenario with an ``identification:`` section) are accepted by
@@ -34,11 +36,15 @@ class _Progress:
         done = int(width * k / max(total, 1))
         elapsed = time.perf_counter() - self.t0
         status = record.get("status", "")
+        reason = record.get("reason", "")
         if not getattr(self.stream, "isatty", lambda: False)():
             # not a terminal (a log file, CI): one plain line per trial
-            self.stream.write(f"trial {k}/{total} {status} {elapsed:.1f} s\n")
+            self.stream.write(f"trial {k}/{total} {status} {elapsed:.1f} s" + (f": {reason}" if reason else "") + "\n")
             self.stream.flush()
             return
+        if reason:
+            # a failed trial's reason stays on the screen above the bar
+            self.stream.write(f"\r\033[Ktrial {k}/{total} {status}: {reason}\n")
         self.stream.write(f"\r[{'#' * done}{'.' * (width - done)}] trial {k}/{total} {status} {elapsed:6.1f} s")
         self.open_line = k < total
         if not self.open_line:
@@ -87,7 +93,7 @@ def _cmd_run(args) -> int:
         if progress is not None:
             progress.finish()
     summary = result.summary
-    print(f"status: {summary['status']}")
+    print(f"status: {summary['status']}" + (f" ({summary['status_reason']})" if summary.get("status_reason") else ""))
     metrics = summary["metrics"]
     for key, value in metrics.items():
         if isinstance(value, (int, float)) and not isinstance(value, bool):
@@ -95,6 +101,7 @@ def _cmd_run(args) -> int:
         elif isinstance(value, str):
             print(f"  {key}: {value}")
     print(f"results: {out}/")
+    # ran and failed (any status but ok / stopped) → 1; could not run (bad input, I/O) → 2
     return EXIT_OK if summary["status"] in ("ok", "stopped") else EXIT_FAILED
 
 

@@ -21,6 +21,7 @@ import numpy as np
 from . import __version__
 from . import metrics as M
 from .learning.runner import run_trials
+from .outcome import FailureLimits, assess_trial, pick_best_trial, saturation_fraction
 from .scenario import Experiment, Scenario, make_stop_rule, take_prebuilt
 from .trajectory import Trajectory, _json_default, atomic_write_text, save_trajectories
 
@@ -33,11 +34,13 @@ class RunResult:
     files: list[Path] = field(default_factory=list)
 
 
-def trial_metrics(traj: Trajectory, task: dict) -> dict:
+def trial_metrics(traj: Trajectory, task: dict, torque_limit_nm: np.ndarray | None = None) -> dict:
     """The runner's standard metrics of one trial (units in the key names)."""
     out: dict = {"duration_s": float(traj.t[-1] + traj.metadata.get("control_dt_s", 0.0)) if len(traj) else 0.0}
     if len(traj) == 0:
         return out
+    if torque_limit_nm is not None:
+        out["saturation_fraction"] = saturation_fraction(traj.tau, torque_limit_nm)
     if traj.reference_space == "cartesian":
         # a controller that generates its own desired path (Duan's learned DS) logs it
         desired = traj.info.get("desired_position", traj.desired_position)
@@ -147,6 +150,15 @@ def run_scenario(
     task = scenario.resolved["task"]
     duration = scenario.resolved["simulation"]["duration_s"]
     meta = {"scenario": scenario.name, "seed": scenario.seed, "robot": exp.robot.name}
+    limits = FailureLimits.from_task(task)
+    torque_limit = exp.simulator.plant.torque_limit
+
+    def metrics_of(traj):
+        return trial_metrics(traj, task, torque_limit)
+
+    def assess(traj, record):
+        # the task's failure conditions, on the ground truth (after the learner's update)
+        return assess_trial(traj, record, limits, task, torque_limit)
     if out_dir is not None:
         out_dir = Path(out_dir)
         out_dir.mkdir(parents=True, exist_ok=True)
@@ -171,10 +183,16 @@ def run_scenario(
     result = RunResult(summary={}, out_dir=out_dir)
     if exp.learner is None:
         traj = run_trial(1, np.random.default_rng(scenario.seed), np.random.default_rng([scenario.seed, 1]))
-        metrics = trial_metrics(traj, task)
-        metrics["status"] = traj.status
-        extra = {"message": traj.message} if traj.message else None
-        result.summary = _summary(scenario, traj.status, metrics, [], extra)
+        metrics = metrics_of(traj)
+        if traj.status == "diverged":
+            status, reason = "diverged", traj.message
+        else:
+            reasons = assess(traj, metrics)
+            status, reason = ("failed", "; ".join(reasons)) if reasons else ("ok", "")
+        traj.status, traj.message = status, reason
+        metrics["status"] = status
+        extra = {"status_reason": reason, "message": reason} if reason else None
+        result.summary = _summary(scenario, status, metrics, [], extra)
         result.trajectories = {"": traj}
         if progress:
             progress(1, 1, metrics)
@@ -197,29 +215,38 @@ def run_scenario(
             exp.learner,
             stop,
             seed=scenario.seed,
-            trial_metrics=lambda tr: trial_metrics(tr, task),
+            trial_metrics=metrics_of,
             on_trial=on_trial,
             should_stop=should_stop,
             retain=None if keep_all else _first_best_last(exp.learner),
+            assess=assess,
         )
         trajectories = lr.trajectories
         ks = sorted(trajectories)
         learned = exp.learner.result()
         # the learner's own notion of its best trial (e.g. Roveda's optimal iteration) wins over
-        # the stop metric's; without either, the last trial
-        best = learned.get("best_trial") or lr.best_trial or ks[-1]
-        chosen = ks if keep_all else sorted({ks[0], best, ks[-1]})
+        # the stop metric's; without either, the last ok trial; never a trial that failed
+        best = pick_best_trial(lr.trials, learned.get("best_trial"), lr.best_trial, ks[-1])
+        chosen = ks if keep_all else sorted({ks[0], ks[-1]} | ({best} if best in trajectories else set()))
         kept = {k: trajectories[k] for k in chosen}
+        if learned.get("best_trial") is not None and learned["best_trial"] != best:
+            # the learner picked a trial that failed a task condition: not a result to show
+            rejected = next((t for t in lr.trials if t["k"] == learned["best_trial"]), {})
+            learned = {**learned, "best_trial": best, "learner_best_trial_rejected": {
+                "k": rejected.get("k"), "status": rejected.get("status"), "reason": rejected.get("reason", "")}}
         result.trajectories = {f"trial_{k:03d}": kept[k] for k in kept}
+        n_bad = sum(t["status"] != "ok" for t in lr.trials)
         metrics = {
             "trials_run": len(lr.trials),
+            "trials_not_ok": n_bad,
             "best_trial": best,
             "stop_reason": lr.stop_reason,
             "first": lr.trials[0],
             "last": lr.trials[-1],
             "learned": learned,
         }
-        result.summary = _summary(scenario, lr.status, metrics, lr.trials)
+        extra = {"status_reason": lr.status_reason} if lr.status_reason else None
+        result.summary = _summary(scenario, lr.status, metrics, lr.trials, extra)
     if out_dir is not None:
         result.files.append(write_summary(out_dir, result.summary))
         if outputs["trajectory"]:

@@ -133,6 +133,15 @@ TASK_KEYS = {
     "force_axis": [0.0, 0.0, 1.0],
     "contact_threshold_n": 0.5,
     "settling_band": 0.05,
+    "failure": {},
+}
+# a trial meeting one of these is ``failed`` (impctl.outcome.FailureLimits; null: not checked)
+FAILURE_KEYS = {
+    "force_max_n": None,
+    "contact_loss_max_s": None,
+    "saturation_fraction_max": 0.05,
+    "position_error_max_m": None,
+    "joint_error_max_rad": None,
 }
 
 
@@ -418,6 +427,13 @@ def validate(raw: dict, *, file: str, base_dir: Path) -> Scenario:
         c.fail("task.force_axis", "must be a non-zero vector")
     task["contact_threshold_n"] = c.number(task["contact_threshold_n"], "task.contact_threshold_n", nonneg=True)
     task["settling_band"] = c.number(task["settling_band"], "task.settling_band", positive=True)
+    fail = c.section(task["failure"], "task.failure", FAILURE_KEYS)
+    for key in FAILURE_KEYS:
+        fail[key] = c.number(fail[key], f"task.failure.{key}", nonneg=True, allow_none=True)
+    if fail["saturation_fraction_max"] is not None and fail["saturation_fraction_max"] > 1:
+        frac = fail["saturation_fraction_max"]
+        c.fail("task.failure.saturation_fraction_max", f"expected a fraction in [0, 1], got {frac}")
+    task["failure"] = fail
     top["task"] = task
 
     scenario = Scenario(file=file, resolved=top, base_dir=base_dir)

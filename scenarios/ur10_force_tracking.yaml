@@ -66,6 +66,10 @@ task:
   force_target_n: 10.0
   force_axis: [-1.0, 0.0, 0.0]        # the measured force on the robot is along -x
   contact_threshold_n: 5.0
+  failure:                            # a trial meeting one of these is "failed" (impctl.outcome)
+    force_max_n: 30.0                 # 3 f_d: an impact the part would not survive
+    contact_loss_max_s: 0.1           # out of contact for longer than 0.1 s after touching
+    saturation_fraction_max: 0.05     # joint torques at the URDF limits in > 5 % of the samples
 simulation:
   duration_s: 10.0
   physics_dt_s: 0.00025

@@ -260,6 +260,14 @@ class _FrictionLearnerBase(Learner):
             return True
         return self.best_k is not None and P > self.divergence_ratio * self.P[self.best_k]
 
+    def _divergence_reason(self, k: int, trajectory, P: float) -> str:
+        if trajectory.status != "ok":
+            return f"the simulation diverged ({trajectory.message})"
+        if not math.isfinite(P):
+            return "the reward P is not finite"
+        return (f"learner divergence rule: P = {P:.4g} N·m > divergence_ratio {self.divergence_ratio:g} × "
+                f"min P {self.P[self.best_k]:.4g} N·m (trial {self.best_k})")
+
     def _track_best(self, k: int, diverged: bool, P: float) -> None:
         if not diverged and (self.best_k is None or P < self.P[self.best_k]):
             self.best_k, self.since_best = k, 0
@@ -360,6 +368,8 @@ class RovedaFrictionLearner(_FrictionLearnerBase):
         self._track_best(k, diverged, P)
         out = {"iteration": k - 1, "P": P, "R": R.tolist(), "F_p": self.used[k].tolist(), "S": S.tolist(),
                "diverged": bool(diverged), "G_scale": self.G_scale, **self.P_both[k]}
+        if diverged:
+            out["divergence_reason"] = self._divergence_reason(k, trajectory, P)
         out.update(self._stop(k, diverged, P))
         return out
 
@@ -438,6 +448,8 @@ class FrictionLeastSquaresLearner(_FrictionLearnerBase):
         self._track_best(k, diverged, P)
         out = {"iteration": k - 1, "P": P, "R": R.tolist(), "F_p": self.used[k].tolist(),
                "diverged": bool(diverged), "fit_cost_nm2": cost, **self.P_both[k]}
+        if diverged:
+            out["divergence_reason"] = self._divergence_reason(k, trajectory, P)
         out.update(self._stop(k, diverged, P))
         return out
 
@@ -555,5 +567,12 @@ class RovedaForceTrackingLearner(Learner):
         return rec
 
     def result(self) -> dict:
-        return {"Gp": self.gp, "xi": self.xi, "exit_trial": self.exit_trial,
-                "trials_run": len(self.history)}
+        # converged: Remark 3's exit conditions were met (the run's status says so when not)
+        out = {"Gp": self.gp, "xi": self.xi, "exit_trial": self.exit_trial,
+               "trials_run": len(self.history), "converged": self.exit_trial is not None}
+        if self.exit_trial is None and self.history:
+            last = self.history[-1]
+            out["convergence_reason"] = (
+                f"Remark 3's exit conditions (|P_Gp| <= {self.tol_gp:g}, |P_xi| <= {self.tol_xi:g}) not met in "
+                f"{len(self.history)} trials" + (f" ({last['stop_reason']})" if last.get("stop_reason") else ""))
+        return out

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..exceptions import ImpctlError
+from ..outcome import summarise_run, trial_outcome
 from ..trajectory import Trajectory
 
 
@@ -45,6 +46,7 @@ class LearningResult:
     trials: list[dict] = field(default_factory=list)
     trajectories: dict[int, Trajectory] = field(default_factory=dict)
     status: str = "ok"
+    status_reason: str = ""
     stop_reason: str = ""
     best_trial: int | None = None
 
@@ -69,6 +71,7 @@ def run_trials(
     on_trial: Callable[[dict], None] | None = None,
     should_stop: Callable[[], bool] = lambda: False,
     retain: Callable[[int, int | None], set[int]] | None = None,
+    assess: Callable[[Trajectory, dict], list[str]] | None = None,
 ) -> LearningResult:
     """Run up to ``stop.max_trials`` trials.
 
@@ -77,6 +80,10 @@ def run_trials(
     standard metrics; the learner's update adds its own. ``retain(k, best)`` (after trial k,
     with the best trial so far by the stop metric) names the trials whose trajectories stay in
     memory; None keeps every trial. ``should_stop()`` is polled after each trial (Ctrl-C).
+    ``assess(traj, record)`` lists the task failure conditions a trial met (evaluation on the
+    ground truth, after the learner's update: the learner never sees it). Each record gets
+    ``status`` (ok | failed | diverged, :mod:`impctl.outcome`) and ``reason``; the trajectory's
+    status and message are set to the same. The run's status summarises all trials.
     """
     result = LearningResult()
     best_value = math.inf
@@ -94,6 +101,12 @@ def run_trials(
         learner_stop = bool(learned.pop("stop", False))
         learner_reason = learned.pop("stop_reason", "")
         record.update(learned)
+        task_reasons = assess(traj, record) if assess is not None else []
+        status, reason = trial_outcome(traj, task_reasons, learned)
+        record["status"] = status
+        if reason:
+            record["reason"] = reason
+        traj.status, traj.message = status, reason
         result.trials.append(record)
         result.trajectories[k] = traj
         if on_trial is not None:
@@ -106,7 +119,7 @@ def run_trials(
                 raise ImpctlError(
                     f"stopping metric {stop.metric!r} is not among the trial metrics: {', '.join(sorted(record))}"
                 )
-            value = _metric_value(record.get(stop.metric)) if traj.status == "ok" else math.inf
+            value = _metric_value(record.get(stop.metric)) if status == "ok" else math.inf
             if value < best_value:
                 best_value, since_best, result.best_trial = value, 0, k
             else:
@@ -130,6 +143,12 @@ def run_trials(
             break
     else:
         result.stop_reason = f"reached max_trials = {stop.max_trials}"
-    if result.trials and result.trials[-1]["status"] == "diverged" and result.status == "ok":
-        result.status = "diverged"
+    learned = learner.result() or {}
+    converged = learned.get("converged")
+    result.status, result.status_reason = summarise_run(
+        result.trials,
+        None if converged is None else bool(converged),
+        str(learned.get("convergence_reason", "")),
+        stopped=result.status == "stopped",
+    )
     return result

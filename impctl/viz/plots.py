@@ -37,7 +37,8 @@ AXES = ("x", "y", "z")
 _STYLES = ("-", "--", "-.", ":")
 _DPI = 100
 # per-trial record keys that are not metrics to plot against k
-_NOT_METRICS = {"k", "status", "message", "stop", "stop_reason", "duration_s", "trial", "best_trial"}
+_NOT_METRICS = {"k", "status", "message", "reason", "divergence_reason", "stop", "stop_reason", "duration_s", "trial",
+                "best_trial"}
 
 
 def _figure(rows: int, cols: int, *, size=(8.0, 6.0), sharex=True):

@@ -1,0 +1,138 @@
+"""Honest status: failure conditions of a trial, the run's summary status, best_trial, exit codes."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from impctl.cli import main
+from impctl.outcome import (
+    FailureLimits,
+    assess_trial,
+    longest_contact_loss_s,
+    pick_best_trial,
+    saturation_fraction,
+    summarise_run,
+)
+from impctl.trajectory import Trajectory
+
+LIGE_LITERAL = [
+    "controller.params.centres=paper", "controller.params.switching=sign", "learner.params.law=current",
+    "learner.params.lead_steps=0", "learner.params.q_filter_cutoff_hz=null", "learner.params.gain_bound=null",
+]
+
+
+def _traj(force_n, tau=None, dt=0.01, status="ok"):
+    n = len(force_n)
+    w = np.zeros((n, 6))
+    w[:, 2] = force_n
+    z = np.zeros((n, 2))
+    return Trajectory(t=np.arange(n) * dt, q=z, v=z, tau=z if tau is None else np.asarray(tau, float),
+                      desired_position=np.zeros((n, 3)), desired_velocity=np.zeros((n, 3)),
+                      desired_acceleration=np.zeros((n, 3)), wrench_measured=w, wrench_true=w,
+                      tool_position=np.zeros((n, 3)), tool_rotation=np.zeros((n, 3, 3)),
+                      env_state=np.zeros((n, 0)), status=status, metadata={"reference_space": "cartesian"})
+
+
+def test_contact_loss_counts_the_longest_gap_after_the_first_touch():
+    t = np.arange(10) * 0.1
+    f = np.array([0, 0, 0, 5, 5, 0, 0, 0, 5, 0], float)   # leading zeros are the approach
+    assert longest_contact_loss_s(t, f) == pytest.approx(0.3)
+    assert longest_contact_loss_s(t, np.zeros(10)) == 0.0
+
+
+def test_saturation_fraction_is_the_share_of_samples_with_a_joint_at_its_limit():
+    tau = np.array([[1.0, 0.0], [2.0, 0.0], [0.5, -3.0], [0.0, 0.0]])
+    assert saturation_fraction(tau, np.array([2.0, 3.0])) == 0.5
+    assert saturation_fraction(tau, None) == 0.0
+
+
+def test_assess_trial_names_each_condition_it_meets():
+    task = {"force_axis": [0, 0, 1]}
+    f = np.concatenate([np.zeros(5), np.full(10, 12.0), np.zeros(30), np.full(5, 40.0)])
+    tau = np.zeros((f.size, 2))
+    tau[:10, 0] = 5.0
+    limits = FailureLimits(force_max_n=30.0, contact_loss_max_s=0.1, saturation_fraction_max=0.1,
+                           position_error_max_m=0.01)
+    reasons = assess_trial(_traj(f, tau), {"position_error_max_m": 0.02}, limits, task, np.array([5.0, 5.0]))
+    assert len(reasons) == 4, reasons
+    assert reasons[0] == "actuators saturated in 20.0 % of the samples (limit 10 %)"
+    assert reasons[1] == "tracking error 0.02 m above the bound 0.01 m"
+    assert reasons[2].startswith("force 40 N above the limit 30 N (at t = 0.450 s)")
+    assert reasons[3] == "lost contact for 0.3 s after the first contact (allowed 0.1 s)"
+    # within every limit: no reason
+    ok = FailureLimits(force_max_n=50.0, contact_loss_max_s=0.5, saturation_fraction_max=0.25)
+    assert assess_trial(_traj(f, tau), {}, ok, task, np.array([5.0, 5.0])) == []
+
+
+def test_run_status_summarises_every_trial():
+    ok = {"status": "ok"}
+    div = {"status": "diverged", "reason": "boom"}
+    fail = {"status": "failed", "reason": "force"}
+    trials = lambda *ts: [{**t, "k": i + 1} for i, t in enumerate(ts)]   # noqa: E731
+    assert summarise_run(trials(ok, ok), None) == ("ok", "")
+    status, reason = summarise_run(trials(ok, div, ok, fail), None)
+    assert status == "degraded"
+    assert reason == "1 of 4 trials diverged, 1 of 4 trials failed (trial 2 diverged: boom; trial 4 failed: force)"
+    assert summarise_run(trials(div, fail), None)[0] == "diverged"
+    assert summarise_run(trials(fail, fail), None)[0] == "failed"
+    status, reason = summarise_run(trials(ok, ok), False, "exit not met")
+    assert (status, reason) == ("not_converged", "exit not met")
+    assert summarise_run(trials(ok, div), None, stopped=True)[0] == "stopped"
+
+
+def test_best_trial_never_names_a_trial_that_is_not_ok():
+    trials = [{"k": 1, "status": "ok"}, {"k": 2, "status": "diverged"}, {"k": 3, "status": "ok"},
+              {"k": 4, "status": "failed"}]
+    assert pick_best_trial(trials, 2, 4) == 3          # no candidate is ok: the last ok trial
+    assert pick_best_trial(trials, 4, 1) == 1
+    assert pick_best_trial([{"k": 1, "status": "failed"}], 1) is None
+
+
+# --- the three runs of issue #14, shortened -------------------------------------------------------
+
+
+def _run(args, tmp_path, capsys):
+    code = main(["run", *args, "--out", str(tmp_path), "--no-viewer", "--set", "outputs.plots=false"])
+    out = capsys.readouterr()
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    return code, out.out + out.err, summary
+
+
+def test_ilc_with_a_gain_that_diverges_every_other_trial_is_not_ok(tmp_path, capsys):
+    code, console, summary = _run(["planar2dof_ilc", "--set", "learner.params.gain_p=1.0e+6",
+                                   "--set", "learner.trials=4"], tmp_path, capsys)
+    assert code == 1
+    assert summary["status"] == "degraded"
+    statuses = [t["status"] for t in summary["trials"]]
+    assert statuses == ["ok", "diverged", "ok", "diverged"]
+    assert summary["status_reason"].startswith("2 of 4 trials diverged (trial 2 diverged: state diverged at t = ")
+    assert "status: degraded (2 of 4 trials diverged" in console
+    assert summary["metrics"]["best_trial"] in (1, 3)
+
+
+def test_literal_li_ge_with_saturated_actuators_fails(tmp_path, capsys):
+    args = ["li_ge_contact", "--set", "learner.trials=2"]
+    for a in LIGE_LITERAL:
+        args += ["--set", a]
+    code, console, summary = _run(args, tmp_path, capsys)
+    assert code == 1
+    assert summary["status"] == "failed"
+    assert summary["metrics"]["best_trial"] is None
+    reason = summary["trials"][1]["reason"]
+    assert reason.startswith("actuators saturated in ") and reason.endswith("% of the samples (limit 5 %)")
+    assert "status: failed (no trial succeeded: 2 of 2 trials failed" in console
+
+
+def test_bad_input_exits_2_and_a_failed_run_exits_1(tmp_path, capsys):
+    assert main(["run", "planar2dof_ilc", "--set", "task.failure.force_max_n=-1", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert "task.failure.force_max_n: must be >= 0, got -1" in err
+    # the quickstart with a tracking bound it cannot meet: ran, failed, exit 1
+    code, console, summary = _run(["quickstart", "--set", "task.failure.position_error_max_m=1.0e-6"], tmp_path,
+                                  capsys)
+    assert code == 1 and summary["status"] == "failed"
+    assert summary["status_reason"].startswith("tracking error ")
+    assert summary["status_reason"].endswith(" m above the bound 1e-06 m")
