@@ -37,11 +37,18 @@ SHORT = {
     "li_ge_ur10_joint": LEARNING,
     "planar2dof_ilc": LEARNING,
     "quickstart": ["simulation.duration_s=1.5"],
-    "ur10_force_tracking": ["learner.trials=2", "simulation.duration_s=3"],
+    # full 10 s trials: contact comes at 3 s, and the learner's exit condition (Remark 3) is met in
+    # trial 2 (a shorter trial never touches and the run is honestly "not_converged")
+    "ur10_force_tracking": ["learner.trials=2"],
     "ur10_friction_learning": ["learner.trials=2", "simulation.duration_s=3"],
     "ur10_identification": ["identification.training.duration_s=8", "identification.validation.duration_s=4"],
 }
 """Unknown (newly bundled) scenarios run at full length: add them here only if they are slow."""
+# Honest statuses other than ok (impctl.outcome; exit code 1). ur10_friction_learning: the paper's
+# iteration 1 imposes Table IV's friction on a plant with Table I's; it over-compensates (P ≈ 60–140x
+# P(0), actuators saturated in ≈ 98 % of the samples), the learner's divergence rule flags it and halves
+# G (Roveda III-A) — the run is "degraded" (1 of N trials diverged), its best trial is the result.
+NOT_OK = {"ur10_friction_learning": "degraded"}
 
 
 def _scenario_names() -> list[str]:
@@ -114,7 +121,7 @@ def test_bundled_scenario_runs_with_default_outputs(name, tmp_path, capsys):
         argv += ["--set", assignment]
     code = cli.main(argv)
     captured = capsys.readouterr()
-    assert code == 0, captured.err
+    assert code == (1 if name in NOT_OK else 0), captured.err
     assert captured.err.count("Traceback") == 0
     files = {p.name for p in out.iterdir()}
     pngs = sorted(p for p in out.iterdir() if p.suffix == ".png")
@@ -133,8 +140,11 @@ def test_bundled_scenario_runs_with_default_outputs(name, tmp_path, capsys):
         assert phases == ["data generation", "data generation", "fit", "validation", "report"], captured.err
         return
     assert {"summary.json", "trajectory.npz", "viewer.html"} <= files
-    assert summary["status"] == "ok", summary.get("message")
-    assert "status: ok" in captured.out
+    expected = NOT_OK.get(name, "ok")
+    assert summary["status"] == expected, summary.get("status_reason")
+    assert f"status: {expected}" in captured.out
+    if expected != "ok":
+        assert summary["status_reason"] and all(t.get("reason") for t in summary["trials"] if t["status"] != "ok")
     trajectories = load_trajectories(out / "trajectory.npz")
     if summary["trials"]:
         ks = [t["k"] for t in summary["trials"]]
