@@ -33,32 +33,11 @@ from impctl.duan.variable_impedance import learn_impedance_profile
 from impctl.exceptions import InvalidGains
 from impctl.model import load_robot
 from impctl.references import ConstantReference
-from impctl.sim.contact import ContactModel
+from impctl.sim.contact import ForcePulses
 from impctl.sim.plant import Plant
 from impctl.sim.simulator import Simulator
 
 Q_SEED = np.array([0.0, 1.0, 0.0, 1.6])
-
-
-class ForcePulses(ContactModel):
-    """External pushes: force (N, world) during [t_on, t_off) for each pulse (proposed for sim/contact.py)."""
-
-    def __init__(self, pulses):
-        self.pulses = [(float(a), float(b), np.asarray(f, dtype=float)) for a, b, f in pulses]
-        self.t = 0.0
-        self._zero = np.zeros(3)
-
-    def reset(self, stiffness_scale=1.0):
-        self.t = 0.0
-
-    def advance(self, dt_s):
-        self.t += dt_s
-
-    def force(self, position_m, velocity_mps):
-        for a, b, f in self.pulses:
-            if a <= self.t < b:
-                return f
-        return self._zero
 
 
 def context(robot, q0, duration, dt=1e-3):

@@ -4,6 +4,12 @@ The test in ``test_step_api.py`` runs every bundled scenario through the current
 (a loop over ``reset``/``step``) and through this copy, and asserts bit-identical
 trajectories. It reads the simulator's plant, environment and sensors only through the
 methods the old loop used. Do not "fix" this file: it is the reference.
+
+One translation (issue #16, pure contact models): the environment no longer keeps an
+``in_contact`` flag nor the force of its last ``force()`` call; the old loop's reads of
+``env.in_contact`` are "the force just computed is non-zero" and ``env_advance(h)`` (which
+used the force of the last call, i.e. at the start of the step) is ``env_advance(h, force_true)``.
+The arithmetic is unchanged.
 """
 
 from __future__ import annotations
@@ -133,16 +139,16 @@ def frozen_run(
                     def contact_accel(qq, vv, tau=tau):
                         p2, v2, r2 = contact_state(qq, vv)
                         f2 = env_force(p2, v2)
-                        return accel(qq, vv, tau, f2 if env.in_contact else None, r2)
+                        return accel(qq, vv, tau, f2 if f2.any() else None, r2)
 
                     q, v = rk4(model, q, v, contact_accel, h)
                     # the stages moved the environment's last force; its own (first-order)
                     # step uses the force at the start of the step, as the Euler branch does
                     env_force(pos, vel)
                 else:
-                    v = v + accel(q, v, tau, force_true if env.in_contact else None, rot) * h
+                    v = v + accel(q, v, tau, force_true if force_true.any() else None, rot) * h
                     q = integrate(model, q, v * h)
-                env_advance(h)
+                env_advance(h, force_true)
             pos, vel, rot = contact_state(q, v)
             if not free:
                 force_true[:] = env_force(pos, vel)

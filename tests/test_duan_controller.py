@@ -12,31 +12,12 @@ from impctl.exceptions import InvalidGains, ScenarioError
 from impctl.model import load_robot
 from impctl.references import ConstantReference
 from impctl.registry import lookup
-from impctl.sim.contact import ContactModel
+from impctl.sim.contact import ForcePulses
 from impctl.sim.plant import Plant
 from impctl.sim.simulator import Simulator
 
 # a coarser teacher (100 Hz) keeps the learning in the constructor fast; same timeline as 5.3
 FAST_DEMO = {"kind": "doll_box", "sample_rate_hz": 100.0}
-
-
-class Push(ContactModel):
-    """A constant force (N, world) on the tool during [t_on, t_off) s; the test's disturbance."""
-
-    def __init__(self, force, t_on, t_off):
-        self.f = np.asarray(force, dtype=float)
-        self.t_on, self.t_off = t_on, t_off
-        self._zero = np.zeros(3)
-        self.t = 0.0
-
-    def reset(self, stiffness_scale=1.0):
-        self.t = 0.0
-
-    def advance(self, dt_s):
-        self.t += dt_s
-
-    def force(self, position_m, velocity_mps):
-        return self.f if self.t_on <= self.t < self.t_off else self._zero
 
 
 @pytest.fixture(scope="module")
@@ -108,7 +89,7 @@ def test_a_push_deflects_less_where_the_learned_stiffness_is_high(wam, controlle
     ctrl, ref = controller
     deflection = {}
     for label, (t_on, t_off) in {"compliant": (1.5, 2.3), "stiff": (6.0, 6.8)}.items():
-        sim = Simulator(Plant(robot), Push([0, 0, -8.0], t_on, t_off))
+        sim = Simulator(Plant(robot), ForcePulses([(t_on, t_off, [0, 0, -8.0])]))
         tr = sim.run(ctrl, ref, q0, duration_s=7.0, rng=np.random.default_rng(0))
         dz = tr.tool_position[:, 2] - tr.info["desired_position"][:, 2]
         sel = (tr.t >= t_on) & (tr.t < t_off)

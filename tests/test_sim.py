@@ -99,8 +99,7 @@ def test_moving_plane_is_underdamped_mass_spring():
     x = np.array([0.0, 0.0, -0.01])
     s = []
     for _ in range(30000):
-        plane.force(x, np.zeros(3))
-        plane.advance(1e-4)
+        plane.advance(1e-4, plane.force(x, np.zeros(3)))
         s.append(plane.s)
     s = np.array(s)
     # equilibrium: series springs, s = Kc δ /(Kc + kp) with δ = 0.01

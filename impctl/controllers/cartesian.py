@@ -62,8 +62,9 @@ class CartesianImpedance(Controller):
 
     Params (6×6 over [x, y, z, rx, ry, rz] before axis selection; scalars and diagonals ok):
         inertia: M (kg, kg·m²); stiffness: K (N/m, N·m/rad); damping: D (N·s/m, N·m·s/rad)
-        or damping_ratio ξ (D_ii = 2ξ√(K_ii M_ii), Roveda V-A); orientation: desired rotation
-        (3×3, world) or None for the initial tool orientation; damping_lambda: λ of the
+        or damping_ratio ξ (every mode of M, K gets ξ: D = 2ξ M^½(M^-½KM^-½)^½M^½, which is
+        Roveda V-A's D_ii = 2ξ√(K_ii M_ii) for diagonal M, K; see gains.damping_from_ratio);
+        orientation: desired rotation (3×3, world) or None for the initial tool orientation; damping_lambda: λ of the
         damped pseudo-inverse; nullspace_stiffness / nullspace_damping: K_n (1/s²), D_n (1/s);
         posture: q_posture (rad) or None for q0; task_axes: subset of AXES; force_feedback.
     """

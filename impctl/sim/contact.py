@@ -4,6 +4,12 @@ Each model returns the force (N, world frame) that the environment applies to th
 at the contact point (the tool frame's origin). The force sensor and the logs see the
 same force; forward dynamics applies it through the tool frame.
 
+Pure models: :meth:`ContactModel.force` is a function of the contact point's state (and of
+the environment's own state, which it does not change), so an integrator may evaluate it at
+any stage in any order; :meth:`ContactModel.advance` moves the environment's own state by one
+step from the force it is GIVEN (the force it applies to the robot over that step), not from
+whatever the last :meth:`force` call computed.
+
 Conventions: a plane is given by a point on its rest surface ``point_m`` and its unit
 ``normal`` pointing out of the surface into free space (towards the robot). The signed
 distance of a point x is d = (x − point)·n; penetration δ = −d when positive.
@@ -23,19 +29,21 @@ class ContactModel(ABC):
 
     #: True when the model never produces a force (lets the simulator skip kinematics).
     is_free_space: bool = False
-    #: False after a :meth:`force` call that found no contact (the force is zero): the
-    #: simulator then skips the external-force path of the forward dynamics.
-    in_contact: bool = True
 
     def reset(self, stiffness_scale: float = 1.0) -> None:
         """Restore the initial internal state (and optionally scale the stiffness for a trial)."""
 
     @abstractmethod
     def force(self, position_m: np.ndarray, velocity_mps: np.ndarray) -> np.ndarray:
-        """Force on the robot (N, world frame, shape (3,)) at the contact point."""
+        """Force on the robot (N, world frame, shape (3,)) at the contact point.
 
-    def advance(self, dt_s: float) -> None:
-        """Advance internal dynamics by ``dt_s`` with the force of the last :meth:`force` call."""
+        A pure function of the arguments and the environment's current state: it changes no
+        state. A zero vector means no contact (the simulator then skips the external-force pass).
+        """
+
+    def advance(self, dt_s: float, force_n: np.ndarray) -> None:
+        """Advance internal dynamics by ``dt_s`` under ``force_n`` (N, world), the force the
+        environment applies to the robot over the step (the robot applies −force_n to it)."""
 
     def state(self) -> np.ndarray:
         """Internal state to log (shape (k,)); empty for static environments."""
@@ -43,19 +51,17 @@ class ContactModel(ABC):
 
 
 _EMPTY = np.zeros(0)
+_ZERO3 = np.zeros(3)
+_ZERO3.flags.writeable = False
 
 
 class FreeSpace(ContactModel):
     """No environment: zero force everywhere."""
 
     is_free_space = True
-    in_contact = False
-
-    def __init__(self):
-        self._zero = np.zeros(3)
 
     def force(self, position_m, velocity_mps):
-        return self._zero
+        return _ZERO3
 
 
 def _unit(normal, label="normal") -> np.ndarray:
@@ -84,7 +90,6 @@ class SpringDamperPlane(ContactModel):
         self.point = np.asarray(point_m, dtype=float).reshape(3)
         self.normal = _unit(normal)
         self._offset = float(self.point @ self.normal)
-        self._out = np.zeros(3)
 
     def reset(self, stiffness_scale: float = 1.0) -> None:
         self.stiffness = self.stiffness_nominal * stiffness_scale
@@ -93,15 +98,53 @@ class SpringDamperPlane(ContactModel):
         n = self.normal
         penetration = self._offset - float(n.dot(position_m))
         if penetration <= 0.0:
-            self.in_contact = False
-            self._out[:] = 0.0
-            return self._out
+            return _ZERO3
         fn = self.stiffness * penetration - self.damping * float(n.dot(velocity_mps))
-        if fn < 0.0:
-            fn = 0.0
-        self.in_contact = fn > 0.0
-        np.multiply(n, fn, out=self._out)
-        return self._out
+        if fn <= 0.0:
+            return _ZERO3
+        return n * fn
+
+
+class HuntCrossleyPlane(ContactModel):
+    """Unilateral plane with Hunt–Crossley contact: no force jump at impact.
+
+        f_n = k δⁿ (1 + λ δ̇)  for δ > 0, clipped at 0;  force on the robot = f_n n
+
+    (Hunt & Crossley 1975; the form of Marhefka & Orin 1999, f = k δⁿ + λ k δⁿ δ̇). The damping
+    term scales with δⁿ, so the force is continuous in time through the impact (it is 0 at
+    δ = 0 whatever the approach speed), unlike Kelvin–Voigt's K δ + D δ̇, which jumps to D δ̇₀.
+    Units: k in N/mⁿ, exponent n (1 linear, 1.5 Hertzian), λ in s/m (λ ≈ 3(1 − e)/(2 v₀) for a
+    coefficient of restitution e at impact speed v₀, Hunt & Crossley).
+    """
+
+    def __init__(self, stiffness: float, damping_spm: float, point_m, normal, exponent: float = 1.5):
+        if not stiffness > 0:
+            raise ImpctlError(f"Hunt–Crossley stiffness must be > 0 N/m^n, got {stiffness}")
+        if not damping_spm >= 0:
+            raise ImpctlError(f"Hunt–Crossley damping λ must be >= 0 s/m, got {damping_spm}")
+        if not exponent >= 1:
+            raise ImpctlError(f"Hunt–Crossley exponent must be >= 1, got {exponent}")
+        self.stiffness_nominal = float(stiffness)
+        self.stiffness = float(stiffness)
+        self.damping = float(damping_spm)
+        self.exponent = float(exponent)
+        self.point = np.asarray(point_m, dtype=float).reshape(3)
+        self.normal = _unit(normal)
+        self._offset = float(self.point @ self.normal)
+
+    def reset(self, stiffness_scale: float = 1.0) -> None:
+        self.stiffness = self.stiffness_nominal * stiffness_scale
+
+    def force(self, position_m, velocity_mps):
+        n = self.normal
+        penetration = self._offset - float(n.dot(position_m))
+        if penetration <= 0.0:
+            return _ZERO3
+        rate = -float(n.dot(velocity_mps))                     # δ̇ > 0 while pressing in
+        fn = self.stiffness * penetration**self.exponent * (1.0 + self.damping * rate)
+        if fn <= 0.0:
+            return _ZERO3
+        return n * fn
 
 
 class MassSpringDamperPlane(ContactModel):
@@ -146,10 +189,8 @@ class MassSpringDamperPlane(ContactModel):
         self.point = np.asarray(point_m, dtype=float).reshape(3)
         self.normal = _unit(normal)
         self._offset = float(self.point @ self.normal)
-        self._out = np.zeros(3)
         self.s = 0.0
         self.s_dot = 0.0
-        self._fn = 0.0
 
     @property
     def damping_ratio(self) -> float:
@@ -160,26 +201,21 @@ class MassSpringDamperPlane(ContactModel):
         self.stiffness = self.stiffness_nominal * stiffness_scale
         self.s = 0.0
         self.s_dot = 0.0
-        self._fn = 0.0
 
     def force(self, position_m, velocity_mps):
         n = self.normal
         penetration = self._offset - float(n.dot(position_m)) - self.s
         if penetration <= 0.0:
-            self._fn = 0.0
-            self.in_contact = False
-            self._out[:] = 0.0
-            return self._out
+            return _ZERO3
         fn = self.contact_stiffness * penetration - self.contact_damping * (float(n.dot(velocity_mps)) + self.s_dot)
-        if fn < 0.0:
-            fn = 0.0
-        self._fn = fn
-        self.in_contact = fn > 0.0
-        np.multiply(n, fn, out=self._out)
-        return self._out
+        if fn <= 0.0:
+            return _ZERO3
+        return n * fn
 
-    def advance(self, dt_s: float) -> None:
-        acc = (self._fn - self.stiffness * self.s - self.damping * self.s_dot) / self.mass
+    def advance(self, dt_s: float, force_n: np.ndarray) -> None:
+        """m_p s̈ = f_n − k_p s − d_p ṡ with f_n = force_n · n (the tool pushes the part along −n)."""
+        fn = float(self.normal.dot(force_n))
+        acc = (fn - self.stiffness * self.s - self.damping * self.s_dot) / self.mass
         self.s_dot += acc * dt_s
         self.s += self.s_dot * dt_s
 
@@ -203,21 +239,20 @@ class ForcePulses(ContactModel):
             if not 0 <= t_on < t_off:
                 raise ImpctlError(f"pulse {i}: expected 0 <= t_on_s < t_off_s, got {t_on}, {t_off}")
             parsed.append((float(t_on), float(t_off), f))
+        for _, _, f in parsed:
+            f.flags.writeable = False
         self.pulses = parsed
         self.t = 0.0
-        self._zero = np.zeros(3)
 
     def reset(self, stiffness_scale: float = 1.0) -> None:
         self.t = 0.0
 
-    def advance(self, dt_s: float) -> None:
+    def advance(self, dt_s: float, force_n=None) -> None:
         self.t += dt_s
 
     def force(self, position_m, velocity_mps):
         t = self.t
         for t_on, t_off, f in self.pulses:
             if t_on <= t < t_off:
-                self.in_contact = True
                 return f
-        self.in_contact = False
-        return self._zero
+        return _ZERO3

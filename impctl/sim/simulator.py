@@ -226,17 +226,16 @@ class Simulator:
 
                     def contact_accel(qq, vv, tau=tau):
                         p2, v2, r2 = contact_state(qq, vv)
-                        f2 = env_force(p2, v2)
-                        return accel(qq, vv, tau, f2 if env.in_contact else None, r2)
+                        f2 = env_force(p2, v2)      # pure: the stages may come in any order
+                        return accel(qq, vv, tau, f2 if (f2[0] or f2[1] or f2[2]) else None, r2)
 
                     q, v = rk4(model, q, v, contact_accel, h)
-                    # the stages moved the environment's last force; its own (first-order)
-                    # step uses the force at the start of the step, as the Euler branch does
-                    env_force(pos, vel)
                 else:
-                    v = v + accel(q, v, tau, force_true if env.in_contact else None, rot) * h
+                    touching = force_true[0] or force_true[1] or force_true[2]
+                    v = v + accel(q, v, tau, force_true if touching else None, rot) * h
                     q = integrate(model, q, v * h)
-                env.advance(h)
+                # the environment's own (first-order) step from the force at the start of the step
+                env.advance(h, force_true)
             pos, vel, rot = contact_state(q, v)
             if not free:
                 force_true[:] = env_force(pos, vel)
@@ -266,7 +265,7 @@ class Simulator:
         else:
             wrench = self.force_sensor.measure(self._wrench_true).copy()
         return Observation(
-            self._k * self.control_dt, q, v, wrench, self.environment.in_contact, self._status, self._message
+            self._k * self.control_dt, q, v, wrench, bool(self._force_true.any()), self._status, self._message
         )
 
     @property
