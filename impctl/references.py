@@ -562,6 +562,108 @@ class ConstantReference(Reference):
 
 
 # --------------------------------------------------------------------------------------------------
+# circle
+# --------------------------------------------------------------------------------------------------
+
+
+class CircleReference(Reference):
+    """A circle in a plane, speed ramped up smoothly, with an optional smooth shift.
+
+    x(t) = x_s + Δ p(t/T_a) + r [(cos θ − 1) û + sin θ ŵ]
+    θ(t) = ω Θ(t),  ω = 2π / period,  Θ̇ = p(t/T_r)   (p the quintic 6s⁵ − 15s⁴ + 10s³, s clipped to [0, 1])
+    Θ(t) = T_r (s⁶ − 3s⁵ + 5s⁴/2) for t < T_r,  T_r/2 + (t − T_r) after
+    ẋ = Δ p'(s_a)/T_a + r θ̇ (−sin θ û + cos θ ŵ)
+    ẍ = Δ p''(s_a)/T_a² + r θ̈ (−sin θ û + cos θ ŵ) − r θ̇² (cos θ û + sin θ ŵ)
+
+    The circle starts at x_s (θ = 0) with centre x_s − r û and turns from û towards ŵ. Δ moves
+    the whole circle (e.g. into a wall, Jung & Hsia's Fig. 9 task, the desired path behind
+    the surface) over T_a. T_r = 0 starts at full speed; T_a = 0 applies Δ at once.
+
+    Args:
+        start: x_s (m, world), shape (3,).
+        radius: r > 0 (m). period: 2π/ω > 0 (s).
+        axis_u, axis_w: the plane (unit-normalised; ŵ is made orthogonal to û).
+        ramp: T_r ≥ 0 (s). shift: Δ (m), shape (3,). shift_duration: T_a ≥ 0 (s).
+        space: ``"cartesian"`` (the only one accepted).
+    """
+
+    def __init__(self, start: Any, radius: float, period: float, axis_u: Any = (0.0, 1.0, 0.0),
+                 axis_w: Any = (0.0, 0.0, 1.0), ramp: float = 0.0, shift: Any = (0.0, 0.0, 0.0),
+                 shift_duration: float = 0.0, space: str = "cartesian") -> None:
+        owner = type(self).__name__
+        self.start = _vector(owner, "start", start)
+        self.dim = int(self.start.size)
+        if space != "cartesian":
+            raise ImpctlError(f"{owner}: space must be 'cartesian', got {space!r}")
+        self.space = _space(owner, space, self.dim)
+        self.radius = finite_float(owner, "radius", radius, positive=True, unit="m")
+        self.period = finite_float(owner, "period", period, positive=True, unit="s")
+        self.ramp = finite_float(owner, "ramp", ramp, unit="s")
+        self.shift_duration = finite_float(owner, "shift_duration", shift_duration, unit="s")
+        if self.ramp < 0 or self.shift_duration < 0:
+            raise ImpctlError(f"{owner}: ramp and shift_duration must be >= 0 s, "
+                              f"got {self.ramp} and {self.shift_duration}")
+        u = _vector(owner, "axis_u", axis_u)
+        w = _vector(owner, "axis_w", axis_w)
+        shift_arr = _vector(owner, "shift", shift)
+        for name, arr in (("axis_u", u), ("axis_w", w), ("shift", shift_arr)):
+            if arr.shape != (3,):
+                raise ImpctlError(f"{owner}: {name} must have 3 values, got {arr.size}")
+        if not np.linalg.norm(u) > 0:
+            raise ImpctlError(f"{owner}: axis_u must be a non-zero vector")
+        u = u / np.linalg.norm(u)
+        w = w - (w @ u) * u
+        if not np.linalg.norm(w) > 1e-9:
+            raise ImpctlError(f"{owner}: axis_w must not be parallel to axis_u")
+        self.u, self.w = u, w / np.linalg.norm(w)
+        self.shift = shift_arr
+        self.omega = _TWO_PI / self.period
+
+    @property
+    def duration(self) -> float:
+        """``np.inf``: the circle goes on."""
+        return math.inf
+
+    def _evaluate(self, t: np.ndarray):
+        """Positions, velocities, accelerations for t of shape (N,): arrays (N, 3)."""
+        if self.ramp > 0:
+            s = np.clip(t / self.ramp, 0.0, 1.0)
+            p, dp, _ = _quintic_profile_many(s)
+            big = s * s * s * s * (s * (s - 3.0) + 2.5) * self.ramp
+            theta_u = np.where(t < self.ramp, big, 0.5 * self.ramp + (t - self.ramp))
+            theta_d = self.omega * p
+            theta_dd = np.where((t > 0) & (t < self.ramp), self.omega * dp / self.ramp, 0.0)
+        else:
+            theta_u, theta_d, theta_dd = t, np.full_like(t, self.omega), np.zeros_like(t)
+        theta = self.omega * theta_u
+        c, s_ = np.cos(theta)[:, None], np.sin(theta)[:, None]
+        r, u, w = self.radius, self.u, self.w
+        radial = c * u + s_ * w
+        tangent = -s_ * u + c * w
+        pos = self.start + r * (radial - u)
+        vel = r * theta_d[:, None] * tangent
+        acc = r * theta_dd[:, None] * tangent - r * (theta_d * theta_d)[:, None] * radial
+        if np.any(self.shift):
+            if self.shift_duration > 0:
+                sa = np.clip(t / self.shift_duration, 0.0, 1.0)
+                pa, dpa, ddpa = _quintic_profile_many(sa)
+                inside = ((t > 0) & (t < self.shift_duration))[:, None]
+                pos = pos + pa[:, None] * self.shift
+                vel = vel + np.where(inside, (dpa / self.shift_duration)[:, None] * self.shift, 0.0)
+                acc = acc + np.where(inside, (ddpa / self.shift_duration**2)[:, None] * self.shift, 0.0)
+            else:
+                pos = pos + self.shift
+        return pos, vel, acc
+
+    def sample(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        pos, vel, acc = self._evaluate(np.array([self._check_t(t)]))
+        return pos[0], vel[0], acc[0]
+
+    def sample_many(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return self._evaluate(_times(type(self).__name__, t))
+
+
+# --------------------------------------------------------------------------------------------------
 # factory
 # --------------------------------------------------------------------------------------------------
 
@@ -571,6 +673,7 @@ REFERENCE_KINDS: dict[str, type[Reference]] = {
     "sum_of_cosines": SumOfCosinesReference,
     "waypoints": WaypointReference,
     "constant": ConstantReference,
+    "circle": CircleReference,
 }
 """``kind`` name -> class, as accepted by :func:`reference_from_config`."""
 

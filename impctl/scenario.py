@@ -30,7 +30,7 @@ from .learning.runner import StopRule
 from .model import Payload, RobotModel, load_robot
 from .references import reference_from_config
 from .resources import bundled_scenarios
-from .sim.contact import ForcePulses, FreeSpace, MassSpringDamperPlane, SpringDamperPlane
+from .sim.contact import ForcePulses, FreeSpace, MassSpringDamperPlane, SpringDamperPlane, VaryingStiffnessPlane
 from .sim.integrators import INTEGRATORS
 from .sim.plant import Plant
 from .sim.sensors import ForceTorqueSensor, JointStateSensor
@@ -78,7 +78,7 @@ SENSOR_KEYS = {
     "force_noise": "gaussian",
     "force_cutoff_hz": None,
 }
-ENV_KINDS = ("free", "plane", "moving_plane", "force_pulses")
+ENV_KINDS = ("free", "plane", "moving_plane", "force_pulses", "varying_plane")
 PULSE_KEYS = {"t_on_s": _MISSING, "t_off_s": _MISSING, "force_n": _MISSING}
 ENV_KEYS = {
     "free": {"kind": "free"},
@@ -86,6 +86,17 @@ ENV_KEYS = {
     "plane": {
         "kind": "plane",
         "stiffness_npm": _MISSING,
+        "damping_nspm": 0.0,
+        "point_m": None,
+        "point_offset_m": None,
+        "normal": _MISSING,
+        "per_trial_stiffness_scale": [1.0, 1.0],
+    },
+    "varying_plane": {   # stiffness patches along the surface (impctl.sim.contact.VaryingStiffnessPlane)
+        "kind": "varying_plane",
+        "stiffness_npm": _MISSING,
+        "boundaries_m": [],
+        "along": _MISSING,
         "damping_nspm": 0.0,
         "point_m": None,
         "point_offset_m": None,
@@ -574,8 +585,17 @@ def _validate_environment(c: _Checker, value) -> dict:
             pulses.append(p)
         env["pulses"] = pulses
         return env
+    if kind == "varying_plane":
+        env["stiffness_npm"] = c.vector(env["stiffness_npm"], "environment.stiffness_npm")
+        if not env["stiffness_npm"] or min(env["stiffness_npm"]) <= 0:
+            c.fail("environment.stiffness_npm", "expected one or more stiffness values > 0 N/m")
+        n_b = len(env["stiffness_npm"]) - 1
+        env["boundaries_m"] = c.vector(env["boundaries_m"], "environment.boundaries_m", n_b)
+        if any(b1 <= b0 for b0, b1 in zip(env["boundaries_m"], env["boundaries_m"][1:])):
+            c.fail("environment.boundaries_m", f"boundaries must increase, got {env['boundaries_m']}")
+        env["along"] = c.vector(env["along"], "environment.along", 3)
     for key in ("stiffness_npm", "mass_kg", "contact_stiffness_npm"):
-        if key in env:
+        if key in env and kind != "varying_plane":
             env[key] = c.number(env[key], f"environment.{key}", positive=True)
     for key in ("damping_nspm", "contact_damping_nspm"):
         if key in env:
@@ -825,6 +845,9 @@ def _build_environment(env: dict, tool0: np.ndarray):
     point = np.asarray(env["point_m"]) if env["point_m"] is not None else tool0 + np.asarray(env["point_offset_m"])
     if kind == "plane":
         return SpringDamperPlane(env["stiffness_npm"], env["damping_nspm"], point, env["normal"])
+    if kind == "varying_plane":
+        return VaryingStiffnessPlane(env["stiffness_npm"], env["boundaries_m"], env["along"], env["damping_nspm"],
+                                     point, env["normal"])
     return MassSpringDamperPlane(
         env["mass_kg"],
         env["stiffness_npm"],

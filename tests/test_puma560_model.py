@@ -112,6 +112,20 @@ def test_lumped_wrist_inertial(puma):
     assert np.linalg.eigvalsh(got.inertia).min() > 0
 
 
+def test_link1_placeholder_mass_has_no_effect(puma):
+    """m1 (a placeholder, AKB give none) sits on the joint-1 axis: M(q) and g(q) do not depend on it."""
+    model, data = puma
+    other = pin.Model(model)
+    I1 = model.inertias[1]
+    other.inertias[1] = pin.Inertia(7.0 * I1.mass, I1.lever, I1.inertia)
+    od = other.createData()
+    rng = np.random.default_rng(7)
+    for q in rng.uniform(-2.0, 2.0, (5, 3)):
+        np.testing.assert_allclose(pin.crba(other, od, q), pin.crba(model, data, q), atol=1e-12)
+        np.testing.assert_allclose(pin.computeGeneralizedGravity(other, od, q),
+                                   pin.computeGeneralizedGravity(model, data, q), atol=1e-12)
+
+
 def test_mass_matrix_positive_definite(puma):
     """AKB's link-3 tensor breaks the triangle inequality (0.066 + 0.0125 < 0.086, README);
     M(q) must still be positive definite over the workspace."""

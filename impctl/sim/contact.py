@@ -223,6 +223,75 @@ class MassSpringDamperPlane(ContactModel):
         return np.array([self.s, self.s_dot])
 
 
+class VaryingStiffnessPlane(ContactModel):
+    """A spring-damper plane whose stiffness changes along the surface (stiffness patches).
+
+    The surface is cut by planes across a tangent direction ``along`` (unit, projected onto
+    the surface): with a = (x − point)·along and boundaries b_1 < … < b_{n−1} (m), the
+    stiffness is K_i for b_i ≤ a < b_{i+1} (b_0 = −∞, b_n = +∞). Contact as
+    :class:`SpringDamperPlane`: f_n = K(a) δ + D δ̇ ≥ 0 for δ > 0. A tool sliding across a
+    boundary while pressing meets a step in stiffness (and in force, K_{i+1}/K_i at constant δ).
+    ``state()`` is the stiffness at the last contact point (N/m), logged every step as the true
+    k_e. Units: K N/m, D N·s/m, positions m.
+    """
+
+    def __init__(self, stiffness_npm, boundaries_m, along, damping_nspm: float, point_m, normal):
+        k = np.asarray(stiffness_npm, dtype=float).reshape(-1)
+        b = np.asarray(boundaries_m, dtype=float).reshape(-1)
+        if k.size < 1 or not np.all(np.isfinite(k)) or not np.all(k > 0):
+            raise ImpctlError(f"stiffness patches: stiffness_npm must be values > 0 N/m, got {k.tolist()}")
+        if b.size != k.size - 1:
+            raise ImpctlError(f"stiffness patches: {k.size} stiffness values need {k.size - 1} boundaries, "
+                              f"got {b.size}")
+        if b.size and (not np.all(np.isfinite(b)) or np.any(np.diff(b) <= 0)):
+            raise ImpctlError(f"stiffness patches: boundaries_m must increase, got {b.tolist()}")
+        if damping_nspm < 0:
+            raise ImpctlError(f"contact damping must be >= 0 N·s/m, got {damping_nspm}")
+        self.normal = _unit(normal)
+        a = _unit(along, "along")
+        a = a - (a @ self.normal) * self.normal
+        if not np.linalg.norm(a) > 1e-9:
+            raise ImpctlError("stiffness patches: 'along' must not be parallel to the normal")
+        self.along = a / np.linalg.norm(a)
+        self.stiffness_nominal = k
+        self.stiffness_values = k.copy()
+        self.boundaries = b
+        self.damping = float(damping_nspm)
+        self.point = np.asarray(point_m, dtype=float).reshape(3)
+        self._offset = float(self.point @ self.normal)
+        self._along_offset = float(self.point @ self.along)
+        self._out = np.zeros(3)
+        self._k = np.array([k[0]])
+
+    def reset(self, stiffness_scale: float = 1.0) -> None:
+        self.stiffness_values = self.stiffness_nominal * stiffness_scale
+        self._k[0] = self.stiffness_values[0]
+
+    def stiffness_at(self, position_m) -> float:
+        """K (N/m) of the patch under ``position_m``."""
+        a = float(self.along.dot(position_m)) - self._along_offset
+        return float(self.stiffness_values[int(np.searchsorted(self.boundaries, a, side="right"))])
+
+    def force(self, position_m, velocity_mps):
+        n = self.normal
+        k = self.stiffness_at(position_m)
+        self._k[0] = k
+        penetration = self._offset - float(n.dot(position_m))
+        if penetration <= 0.0:
+            self.in_contact = False
+            self._out[:] = 0.0
+            return self._out
+        fn = k * penetration - self.damping * float(n.dot(velocity_mps))
+        if fn < 0.0:
+            fn = 0.0
+        self.in_contact = fn > 0.0
+        np.multiply(n, fn, out=self._out)
+        return self._out
+
+    def state(self) -> np.ndarray:
+        return self._k.copy()
+
+
 class ForcePulses(ContactModel):
     """External pushes on the tool: force ``force_n`` (N, world) during [t_on_s, t_off_s) (s).
 

@@ -353,7 +353,17 @@ class Simulator:
             if log_wrench:
                 log_wm[k] = obs.wrench
                 log_wt[k] = self._wrench_true
-            tau_cmd, info = ctrl_step(log_t[k], obs.q, obs.v, (log_pd[k], log_vd[k], log_ad[k]), obs.wrench)
+            try:
+                tau_cmd, info = ctrl_step(log_t[k], obs.q, obs.v, (log_pd[k], log_vd[k], log_ad[k]), obs.wrench)
+            except SimulationDiverged as exc:
+                # the controller's own state diverged (e.g. a learning network): end the trial and
+                # keep the samples before this step (their info rows are complete)
+                if self.divergence == "raise":
+                    raise
+                self._status = "diverged"
+                self._message = f"controller diverged at t = {log_t[k]:.4f} s: {exc}"
+                k -= 1
+                break
             if info:
                 if k == 0:
                     for key, value in info.items():

@@ -252,9 +252,9 @@ def build_scene(robot: RobotModel, trajectories: dict[str, Trajectory], *, envir
     labels = labels or {}
     env = dict(environment or {"kind": "free"})
     kind = env.get("kind", "free")
-    if kind not in ("free", "plane", "moving_plane", "force_pulses"):
-        raise ImpctlError(
-            f"viewer: environment kind {kind!r} not drawable; accepted: free, plane, moving_plane, force_pulses")
+    drawable = ("free", "plane", "moving_plane", "force_pulses", "varying_plane")
+    if kind not in drawable:
+        raise ImpctlError(f"viewer: environment kind {kind!r} not drawable; accepted: {', '.join(drawable)}")
 
     rec = _RecordingWindow()
     vis = meshcat.Visualizer(window=rec)
@@ -316,7 +316,7 @@ def build_scene(robot: RobotModel, trajectories: dict[str, Trajectory], *, envir
 
     # --- environment ---------------------------------------------------------------------------
     surface_pose = None
-    if kind in ("plane", "moving_plane"):
+    if kind in ("plane", "moving_plane", "varying_plane"):   # stiffness patches drawn as one plane
         try:
             if env.get("point_m") is not None:
                 point = np.asarray(env["point_m"], dtype=float).reshape(3)

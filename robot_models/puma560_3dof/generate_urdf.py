@@ -33,7 +33,10 @@ DH = [
     (0.0, 0.0, 0.0),
 ]
 # Armstrong-Khatib-Burdick (1986), in the standard-DH link frames (Corke mdl_puma560)
-MASS = [0.0, 17.4, 4.8, 0.82, 0.34, 0.09]                        # kg
+# m1: AKB publish none (Corke: 0). Its CoM sits on the fixed vertical joint-1 axis, so no value
+# changes M(q) or g(q); 1 kg is a PLACEHOLDER that keeps the body physical (a mass-less body with
+# an inertia is not) and lets mass perturbations apply to every body.
+MASS = [1.0, 17.4, 4.8, 0.82, 0.34, 0.09]                        # kg
 COM = [                                                          # m, in link frame i
     (0.0, 0.0, 0.0),
     (-0.3638, 0.006, 0.2275),

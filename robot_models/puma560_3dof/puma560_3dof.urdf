@@ -36,7 +36,7 @@
   <link name="puma_link1">
     <inertial>
       <origin xyz="0.0 0.0 0.0" rpy="0 0 0"/>
-      <mass value="0.0"/>
+      <mass value="1.0"/>
       <inertia ixx="0.175" ixy="0.0" ixz="0.0"
                iyy="0.35" iyz="0.0" izz="0.175"/>
     </inertial>
