@@ -247,6 +247,7 @@ class JungHsiaImpedance(Controller):
         self.xdot_prev = None
         self.history = None            # ring of x_r samples for the network inputs
         self.in_contact = False
+        self.touched = False
         self.f_f = 0.0
         self.delta_f = 0.0
         self.k_hat = self.k_guess if self.force_tracking != "off" else np.nan
@@ -267,15 +268,21 @@ class JungHsiaImpedance(Controller):
         # low-passed force and penetration for k̂_e (25) and for the contact switch
         self.f_f += self.a_k * (f - self.f_f)
         self.delta_f += self.a_k * ((x_n - self.x_e_guess) - self.delta_f)
-        if self.f_f > self.f_threshold and self.delta_f > 1e-5:
+        delta = x_n - self.x_e_guess
+        if self.f_f > self.f_threshold and self.delta_f > 1e-5 and f > self.f_threshold and delta > 0.0:
             self.k_hat = min(max(self.f_f / self.delta_f, self.k_lo), self.k_hi)    # eq. (25), filtered
         if self.in_contact:
             self.in_contact = self.f_f > 0.5 * self.f_threshold
         else:
             self.in_contact = self.f_f > self.f_threshold
-        if not self.in_contact:
+        self.touched = self.touched or self.in_contact
+        if self.in_contact:
+            return x_n + (self.f_d - f) / self.k_hat + self.f_d / self.k_n          # eq. (27), form B
+        if not self.touched:
             return float(x_d @ p)                                                   # eq. (29), f = 0
-        return x_n + (self.f_d - f) / self.k_hat + self.f_d / self.k_n              # eq. (27), form B
+        # contact lost after a first touch (a bounce, a softer patch): (27) at f = 0, never
+        # deeper than the desired path
+        return min(x_n + self.f_d / self.k_hat + self.f_d / self.k_n, float(x_d @ p))
 
     def step(self, t, q, v, setpoint, wrench):
         model, data, fid = self.model, self.data, self.fid
