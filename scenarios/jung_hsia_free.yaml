@@ -53,7 +53,7 @@ controller:
     input_spacing_steps: 1
     acceleration_filter_hz: 30.0
 simulation:
-  duration_s: 60.0
+  duration_s: 20.0                      # the benchmark runs 60 s (--set simulation.duration_s=60)
   physics_dt_s: 0.001
   control_dt_s: 0.001
 outputs:

@@ -68,7 +68,7 @@ task:
   force_axis: [-1.0, 0.0, 0.0]            # the measured force on the robot is along -x
   contact_threshold_n: 2.0
 simulation:
-  duration_s: 60.0
+  duration_s: 20.0                      # the benchmark runs 60 s (--set simulation.duration_s=60)
   physics_dt_s: 0.001
   control_dt_s: 0.001
 outputs:

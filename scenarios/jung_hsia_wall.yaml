@@ -73,7 +73,7 @@ task:
   force_axis: [-1.0, 0.0, 0.0]            # the measured force on the robot is along -x
   contact_threshold_n: 2.0
 simulation:
-  duration_s: 30.0
+  duration_s: 15.0                      # the benchmark runs 30 s
   physics_dt_s: 0.001
   control_dt_s: 0.001
 outputs:

@@ -102,13 +102,13 @@ class TwoLayerMLP:
         back = (self.w2 @ v) * s1 * (1.0 - s1)           # ∂J/∂z of the hidden layer (before w2 moves)
         dw2 = self._dw2
         dw2 *= alpha
-        dw2 += eta * np.outer(s1, v)
+        dw2 += (eta * s1)[:, None] * v
         db2 = self._db2
         db2 *= alpha
         db2 += eta * v
         dw1 = self._dw1
         dw1 *= alpha
-        dw1 += eta * np.outer(self._xbar, back)
+        dw1 += (eta * self._xbar)[:, None] * back
         db1 = self._db1
         db1 *= alpha
         db1 += eta * back
@@ -130,8 +130,8 @@ class TwoLayerMLP:
 
     def weight_norm(self) -> float:
         """Euclidean norm of :meth:`parameters` (NaN/inf when the weights have diverged)."""
-        return float(np.sqrt(np.sum(self.w1 * self.w1) + np.sum(self.b1 * self.b1)
-                             + np.sum(self.w2 * self.w2) + np.sum(self.b2 * self.b2)))
+        w1, w2 = self.w1.ravel(), self.w2.ravel()
+        return float(np.sqrt(w1.dot(w1) + self.b1.dot(self.b1) + w2.dot(w2) + self.b2.dot(self.b2)))
 
     def state(self) -> dict:
         """A copy of the weights (to restore with :meth:`load_state`)."""

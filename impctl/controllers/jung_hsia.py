@@ -50,14 +50,17 @@ Deviations from the paper and choices (the paper's simulation section is missing
    The output layer starts at zero (Φ = 0: the run begins as the plain impedance law (3)–(4)).
 3. (27) is evaluated in the algebraically identical form x_r,n = x_n + (f_d − f)/k̂_e + f_d/K
    (substitute k̂_e = f/(x − x_e)), with k̂_e a FILTERED and CLIPPED estimate:
-   - f → 0: k̂_e is only updated while the low-passed force exceeds ``contact_threshold_n`` and
-     the low-passed penetration exceeds 10 µm; otherwise it holds its last value (initially
-     ``stiffness_guess_npm``). Contact (the switch between (27) and (29)) turns on when the
-     low-passed force exceeds the threshold and off below half of it (hysteresis: sensor
-     noise cannot chatter the switch).
-   - sensor noise: k̂_e = LP(f)/LP(x − x_e) with a first-order low-pass at
-     ``estimate_filter_hz`` on both (a ratio of filtered signals, not a filtered ratio of
-     noisy ones), clipped to ``stiffness_bounds_npm``.
+   - f → 0: k̂_e is only updated on samples with f above ``contact_threshold_n`` and a positive
+     penetration x_n − x_e; otherwise it holds its last value (initially ``stiffness_guess_npm``).
+     Contact (the switch between (27) and (29)) turns on when the low-passed force exceeds the
+     threshold and off below half of it (hysteresis: sensor noise cannot chatter the switch).
+     (29) (x_r = x_d) applies only before the first contact; a contact lost afterwards (a
+     bounce, a softer patch) keeps (27) at f = 0, x_r,n = x_n + f_d/k̂_e + f_d/K, never deeper
+     than x_d (the literal (29) would throw x_r back to the deep desired path and slam the tool).
+   - sensor noise: k̂_e = LP(f δ)/LP(δ²), δ = x_n − x_e, an exponentially weighted least-squares
+     fit of (24) with a first-order low-pass at ``estimate_filter_hz``: samples with a small
+     δ (where f/δ divides noise by a small difference) carry weight δ², instead of dominating;
+     clipped to ``stiffness_bounds_npm``.
    - wrong x_e: in this form x_e enters only through k̂_e, which now acts as a GAIN; at
      steady state K(x_r − x) = f gives (f_d − f)(1 + K/k̂_e) = 0, so f = f_d for any k̂_e > 0.
      A wrong x_e (from ``surface_offset_m``) biases k̂_e and changes the transient only.
@@ -78,7 +81,7 @@ Deviations from the paper and choices (the paper's simulation section is missing
    the samples recorded before.
 
 Logged (``info``): ``reference_position`` x_r (m), ``position_error`` x_d − x (m),
-``impedance_error`` v (m/s², filtered), ``nn_output`` Φ (m/s²), ``contact_force`` f (N),
+``training_signal`` v of (9) (m/s², filtered), ``nn_output`` Φ (m/s²), ``contact_force`` f (N),
 ``stiffness_estimate`` k̂_e (N/m; NaN without estimation), ``in_contact`` (0/1),
 ``weight_norm`` ‖w‖.
 """
@@ -87,6 +90,7 @@ from __future__ import annotations
 
 import numpy as np
 import pinocchio as pin
+from scipy.linalg.lapack import dposv as _dposv
 
 from ..approximators.mlp import TwoLayerMLP
 from ..dynamics import RobotDynamics
@@ -249,7 +253,8 @@ class JungHsiaImpedance(Controller):
         self.in_contact = False
         self.touched = False
         self.f_f = 0.0
-        self.delta_f = 0.0
+        self.fd_f = 0.0
+        self.dd_f = 0.0
         self.k_hat = self.k_guess if self.force_tracking != "off" else np.nan
         if self.net is not None:
             self.net.load_state(self._net_initial)
@@ -265,12 +270,15 @@ class JungHsiaImpedance(Controller):
             s = min(max(t / self.approach_s, 0.0), 1.0)
             return start + (goal - start) * s * s * s * (10.0 + s * (6.0 * s - 15.0))
         x_n = float(x @ p)
-        # low-passed force and penetration for k̂_e (25) and for the contact switch
-        self.f_f += self.a_k * (f - self.f_f)
-        self.delta_f += self.a_k * ((x_n - self.x_e_guess) - self.delta_f)
         delta = x_n - self.x_e_guess
-        if self.f_f > self.f_threshold and self.delta_f > 1e-5 and f > self.f_threshold and delta > 0.0:
-            self.k_hat = min(max(self.f_f / self.delta_f, self.k_lo), self.k_hi)    # eq. (25), filtered
+        # low-passed force for the contact switch; k̂_e (25) as an exponentially weighted least-squares
+        # fit of f = k_e δ over the samples in contact: k̂_e = LP(f δ) / LP(δ²)
+        self.f_f += self.a_k * (f - self.f_f)
+        if f > self.f_threshold and delta > 0.0:
+            self.fd_f += self.a_k * (f * delta - self.fd_f)
+            self.dd_f += self.a_k * (delta * delta - self.dd_f)
+            if self.dd_f > 1e-10:                                                    # (10 µm)²
+                self.k_hat = min(max(self.fd_f / self.dd_f, self.k_lo), self.k_hi)  # eq. (25), filtered
         if self.in_contact:
             self.in_contact = self.f_f > 0.5 * self.f_threshold
         else:
@@ -352,10 +360,13 @@ class JungHsiaImpedance(Controller):
         else:
             a = u + self.phi - jdot_v[:3]
             Js, F = J, F_e
-        A = Js @ Js.T
+        A = Js.dot(Js.T)
         if self.lam2:
             A += self.lam2 * np.eye(len(A))
-        gamma = Js.T @ np.linalg.solve(A, a)
+        _, y, fail = _dposv(A, a)                          # (J Jᵀ + λ² I) y = a, Cholesky
+        if fail:
+            y = np.linalg.lstsq(A, a, rcond=None)[0]
+        gamma = Js.T.dot(y)
         tau = pin.rnea(model, data, q, v, gamma) + Js.T @ F                       # eq. (7)
         if self.friction is not None:
             tau += self.friction.torque(v)
@@ -363,7 +374,7 @@ class JungHsiaImpedance(Controller):
         info = self._info
         info["reference_position"] = x_r
         info["position_error"] = np.asarray(x_d) - x
-        info["impedance_error"] = self.v.copy()
+        info["training_signal"] = self.v.copy()
         info["nn_output"] = np.array(self.phi)
         info["contact_force"] = f
         info["stiffness_estimate"] = self.k_hat

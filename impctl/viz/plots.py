@@ -20,6 +20,10 @@ In the layout of the papers, when the data is present:
   (Duan et al., Figs. 8–9); need info keys ``stiffness`` and ``damping`` ((N, 3, 3) or (N, 6, 6)).
 - ``gamma_eigenvalues.png``: the largest eigenvalue of Γ over time (Duan et al., Fig. 10, eq. (28));
   needs info key ``gamma_max_eig`` ((N,) or (N, k)).
+- ``jung_hsia_tracking_<trial>.png``: position error, training signal v (9) and NN output Φ per
+  axis (Jung & Hsia); needs info keys ``training_signal`` and ``nn_output``.
+- ``jung_hsia_force_<trial>.png``: pressing force vs f_d and k̂_e vs the true k_e (Jung & Hsia
+  Fig. 9); needs info keys ``contact_force`` and ``stiffness_estimate``.
 """
 
 from __future__ import annotations
@@ -370,6 +374,74 @@ def figure_gamma_eigenvalues(trajectories: dict[str, Trajectory]):
     return fig
 
 
+def figure_jung_hsia_tracking(key: str, traj: Trajectory):
+    """Jung & Hsia: position error x_d − x, training signal v (9) and NN output Φ per axis over time.
+
+    Needs info keys ``training_signal`` and ``nn_output`` ((N, 3), m/s²) and ``position_error`` (m).
+    """
+    info = traj.info
+    if not len(traj) or "training_signal" not in info or "nn_output" not in info:
+        return None
+    rows = (("position_error", 1e3, "x_d − x (mm)"), ("training_signal", 1.0, "v (m/s²)"),
+            ("nn_output", 1.0, "Φ (m/s²)"))
+    fig, axs = _figure(3, 3, size=(12.0, 7.5))
+    for r, (name, scale, ylabel) in enumerate(rows):
+        data = np.asarray(info[name], dtype=float) * scale
+        for a in range(3):
+            axs[r, a].plot(traj.t, data[:, a], lw=0.9)
+            axs[r, a].set_ylabel(ylabel)
+            if r == 0:
+                axs[r, a].set_title(AXES[a], fontsize=9)
+    for a in range(3):
+        axs[2, a].set_xlabel("time (s)")
+    fig.suptitle(f"Jung & Hsia: position error, impedance error signal v (9), NN output Φ ({_label(key)})")
+    return fig
+
+
+def _true_stiffness(traj: Trajectory, summary: dict):
+    """True k_e over time (N/m): a varying plane logs it as env_state; a plane's is in the scenario."""
+    env = (summary.get("scenario") or {}).get("environment") or {}
+    if env.get("kind") == "varying_plane" and traj.env_state.ndim == 2 and traj.env_state.shape[1] == 1:
+        return traj.env_state[:, 0]
+    if env.get("kind") == "plane":
+        scale = float(traj.metadata.get("env_stiffness_scale", 1.0))
+        return np.full(len(traj), float(env["stiffness_npm"]) * scale)
+    return None
+
+
+def figure_jung_hsia_force(key: str, traj: Trajectory, summary: dict):
+    """Jung & Hsia Fig. 9 layout: pressing force (true and measured) against f_d; k̂_e against the true k_e."""
+    info = traj.info
+    if not len(traj) or "stiffness_estimate" not in info or "contact_force" not in info:
+        return None
+    f_meas = np.asarray(info["contact_force"], dtype=float)
+    if not np.isfinite(f_meas).any():
+        return None
+    params = ((summary.get("scenario") or {}).get("controller") or {}).get("params") or {}
+    push = np.asarray(params.get("push_direction") or [0.0, 0.0, 1.0], dtype=float)
+    push = push / np.linalg.norm(push)
+    f_true = -(traj.wrench_true[:, :3] @ push)
+    fig, axs = _figure(2, 1, size=(9.0, 6.5))
+    axs[0, 0].plot(traj.t, f_meas, color="0.7", lw=0.6, label="f measured")
+    axs[0, 0].plot(traj.t, f_true, lw=1.2, label="f (true)")
+    if params.get("target_force_n") is not None:
+        axs[0, 0].axhline(float(params["target_force_n"]), color="k", ls="--", lw=1.0, label="f_d")
+    axs[0, 0].set_ylabel("pressing force (N)")
+    axs[0, 0].legend(fontsize=8, loc="best")
+    k_hat = np.asarray(info["stiffness_estimate"], dtype=float)
+    axs[1, 0].plot(traj.t, k_hat, lw=1.2, label="k̂_e (25)")
+    k_true = _true_stiffness(traj, summary)
+    if k_true is not None:
+        axs[1, 0].plot(traj.t, k_true, "k--", lw=1.0, label="true k_e")
+    if np.nanmin(k_hat) > 0:
+        axs[1, 0].set_yscale("log")
+    axs[1, 0].set_ylabel("environment stiffness (N/m)")
+    axs[1, 0].set_xlabel("time (s)")
+    axs[1, 0].legend(fontsize=8, loc="best")
+    fig.suptitle(f"Jung & Hsia: force tracking with on-line stiffness estimation ({_label(key)})")
+    return fig
+
+
 def _safe_name(key: str) -> str:
     return "".join(c if (c.isalnum() or c in "_-") else "_" for c in (key or "run"))
 
@@ -384,6 +456,8 @@ def figures(summary: dict, trajectories: dict[str, Trajectory]) -> dict:
     }
     for key, traj in trajectories.items():
         figs[f"impedance_error_{_safe_name(key)}.png"] = figure_impedance_error(key, traj)
+        figs[f"jung_hsia_tracking_{_safe_name(key)}.png"] = figure_jung_hsia_tracking(key, traj)
+        figs[f"jung_hsia_force_{_safe_name(key)}.png"] = figure_jung_hsia_force(key, traj, summary)
     figs.update({
         "interaction_force_trials.png": figure_interaction_force_trials(trajectories, summary),
         "learned_gains.png": figure_learned_gains(summary),
