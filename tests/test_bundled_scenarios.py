@@ -30,6 +30,10 @@ LEARNING = ["learner.trials=3"]  # first, best and last can all differ
 SHORT = {
     "duan_doll_box": ["simulation.duration_s=1.5"],  # cost: the OS-ELM learning in the constructor
     "duan_placement": ["simulation.duration_s=1.5"],
+    "jung_hsia_free": ["simulation.duration_s=2"],  # 60 s runs in benchmarks/jung_hsia_reproduction.py
+    "jung_hsia_ur10": ["simulation.duration_s=2"],
+    "jung_hsia_varying_ke": ["simulation.duration_s=2"],
+    "jung_hsia_wall": ["simulation.duration_s=2"],
     "li_ge_baseline_contact": LEARNING,
     "li_ge_baseline_free": LEARNING,
     "li_ge_contact": LEARNING,

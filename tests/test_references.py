@@ -342,6 +342,7 @@ def test_reference_from_config_builds_every_kind() -> None:
         ),
         "waypoints": reference_from_config("waypoints", times=[0, 1], positions=[[0.0], [1.0]]),
         "constant": reference_from_config("constant", position=[0.5]),
+        "circle": reference_from_config("circle", start=[0.0, 0.0, 0.0], radius=0.1, period=2.0),
     }
     assert set(built) == set(REFERENCE_KINDS)
     for kind, ref in built.items():
@@ -355,7 +356,7 @@ def test_reference_from_config_errors() -> None:
         reference_from_config("spline", times=[0, 1])
     assert str(info.value) == (
         "reference_from_config: unknown reference kind 'spline'; accepted kinds: "
-        "'quintic', 'cycloidal', 'sum_of_cosines', 'waypoints', 'constant'"
+        "'quintic', 'cycloidal', 'sum_of_cosines', 'waypoints', 'constant', 'circle'"
     )
     with pytest.raises(ImpctlError) as info:
         reference_from_config("quintic", start=[0], goal=[1], T=1.0)

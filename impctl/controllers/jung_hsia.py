@@ -76,7 +76,16 @@ Deviations from the paper and choices (the paper's simulation section is missing
 6. 6-DOF arms (UR10): the paper's law acts on the translation; the orientation is held at
    its initial value by an impedance (K_r, D_r, M_r = ``rotational_*``) on the rotation
    vector error, realised through the same rnea call with the full 6×6 Jacobian.
-7. A network whose weight norm exceeds ``max_weight_norm`` or turns non-finite raises
+7. Timing of (15): at step t the weights are first updated with v(t) at the inputs of step
+   t − 1 (v(t) measures the effect of Φ(t − 1)), then Φ(t) is computed; the network inputs are
+   the x_r actually used (its normal component modified by (27) in contact).
+8. Signs: impctl's measured wrench is the environment's action on the robot, so the paper's
+   F_e (exerted on the environment) is −w; with e = x_r − x, (4) and (9) as printed give the
+   closed loop (8) and ∂v/∂Φ = −I, so no sign in (3)–(15) was changed. A granted friction
+   estimate (``controller.friction``) is added to ĥ*; the bundled scenarios grant none.
+9. The simulation section of the paper is lost: gains (M, B, K), network size, η, α, the
+   circle task and f_d are this implementation's (scenarios/jung_hsia_*.yaml).
+10. A network whose weight norm exceeds ``max_weight_norm`` or turns non-finite raises
    :class:`SimulationDiverged`: the simulator ends the trial with status ``diverged`` and keeps
    the samples recorded before.
 
