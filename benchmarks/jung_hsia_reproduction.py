@@ -34,6 +34,7 @@ import numpy as np
 
 from impctl.experiment import run_scenario
 from impctl.scenario import load_scenario
+from impctl.sim.contact import VaryingStiffnessPlane
 
 FREE, WALL, VARYING, UR10 = ("jung_hsia_free", "jung_hsia_wall", "jung_hsia_varying_ke", "jung_hsia_ur10")
 SLOW_NN = ["controller.params.learning_rate=0.0001", "controller.params.momentum=0.9",
@@ -165,7 +166,10 @@ def section_wall():
 def settle_times(sc, tr, band=0.05, hold_s=0.25, avg_s=0.05):
     fd = sc.resolved["controller"]["params"]["target_force_n"]
     f = pressing_force(sc, tr)
-    ke = tr.env_state[:, 0]
+    env = sc.resolved["environment"]
+    point = np.asarray(tr.tool_position[0]) + np.asarray(env["point_offset_m"])
+    ke = VaryingStiffnessPlane(env["stiffness_npm"], env["boundaries_m"], env["along"], env["damping_nspm"],
+                               point, env["normal"]).stiffness_along(tr.tool_position)
     dt = tr.t[1] - tr.t[0]
     n_avg, n_hold = int(round(avg_s / dt)), int(round(hold_s / dt))
     err = f - fd

@@ -3,7 +3,8 @@
 # 5e3 N/m below the circle's centre line and 5e4 N/m above (VaryingStiffnessPlane, boundary along
 # y at the centre): the tool crosses a step in k_e twice per revolution (every 2 s), so the force
 # jumps (x10 or x0.1 at constant penetration) and the on-line estimate k_e_hat must follow.
-# The true k_e is logged as env_state. 60 s: also the "nothing grows without bound" run.
+# The true k_e along the path: VaryingStiffnessPlane.stiffness_along(tool path). The benchmark runs 60 s
+# (also the "nothing grows without bound" run).
 # benchmarks/jung_hsia_reproduction.py measures the re-convergence time after each change.
 name: jung_hsia_varying_ke
 description: Jung & Hsia section 6 — wall whose stiffness changes along the path, 5e3 <-> 5e4 N/m, k_e estimated on line

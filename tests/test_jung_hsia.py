@@ -59,13 +59,12 @@ def test_circle_derivatives_and_geometry():
 def test_varying_stiffness_plane_patches():
     env = VaryingStiffnessPlane([5e4, 5e3], [-0.08], along=[0, 1, 0], damping_nspm=0.0,
                                 point_m=[0.5, 0.0, 0.0], normal=[-1, 0, 0])
-    f = env.force(np.array([0.502, 0.01, 0.0]), np.zeros(3)).copy()    # a = 0.01 > −0.08: 5e3
+    f = env.force(np.array([0.502, 0.01, 0.0]), np.zeros(3))    # a = 0.01 > −0.08: 5e3
     np.testing.assert_allclose(f, [-5e3 * 0.002, 0, 0])
-    assert env.state()[0] == 5e3
-    f = env.force(np.array([0.502, -0.1, 0.0]), np.zeros(3)).copy()
+    f = env.force(np.array([0.502, -0.1, 0.0]), np.zeros(3))
     np.testing.assert_allclose(f, [-5e4 * 0.002, 0, 0])
-    assert env.state()[0] == 5e4 and env.in_contact
-    assert not env.force(np.array([0.49, 0.0, 0.0]), np.zeros(3)).any() and not env.in_contact
+    assert not env.force(np.array([0.49, 0.0, 0.0]), np.zeros(3)).any()
+    np.testing.assert_array_equal(env.stiffness_along([[0.5, 0.01, 0.0], [0.5, -0.1, 0.0]]), [5e3, 5e4])
     env.reset(2.0)
     assert env.stiffness_at(np.array([0.5, 0.0, 0.0])) == 1e4
     with pytest.raises(ImpctlError, match="need 1 boundaries"):

@@ -231,8 +231,8 @@ class VaryingStiffnessPlane(ContactModel):
     stiffness is K_i for b_i ≤ a < b_{i+1} (b_0 = −∞, b_n = +∞). Contact as
     :class:`SpringDamperPlane`: f_n = K(a) δ + D δ̇ ≥ 0 for δ > 0. A tool sliding across a
     boundary while pressing meets a step in stiffness (and in force, K_{i+1}/K_i at constant δ).
-    ``state()`` is the stiffness at the last contact point (N/m), logged every step as the true
-    k_e. Units: K N/m, D N·s/m, positions m.
+    Pure (no state): the true k_e along a logged tool path is :meth:`stiffness_along`.
+    Units: K N/m, D N·s/m, positions m.
     """
 
     def __init__(self, stiffness_npm, boundaries_m, along, damping_nspm: float, point_m, normal):
@@ -260,12 +260,9 @@ class VaryingStiffnessPlane(ContactModel):
         self.point = np.asarray(point_m, dtype=float).reshape(3)
         self._offset = float(self.point @ self.normal)
         self._along_offset = float(self.point @ self.along)
-        self._out = np.zeros(3)
-        self._k = np.array([k[0]])
 
     def reset(self, stiffness_scale: float = 1.0) -> None:
         self.stiffness_values = self.stiffness_nominal * stiffness_scale
-        self._k[0] = self.stiffness_values[0]
 
     def stiffness_at(self, position_m) -> float:
         """K (N/m) of the patch under ``position_m``."""
@@ -274,22 +271,18 @@ class VaryingStiffnessPlane(ContactModel):
 
     def force(self, position_m, velocity_mps):
         n = self.normal
-        k = self.stiffness_at(position_m)
-        self._k[0] = k
         penetration = self._offset - float(n.dot(position_m))
         if penetration <= 0.0:
-            self.in_contact = False
-            self._out[:] = 0.0
-            return self._out
-        fn = k * penetration - self.damping * float(n.dot(velocity_mps))
-        if fn < 0.0:
-            fn = 0.0
-        self.in_contact = fn > 0.0
-        np.multiply(n, fn, out=self._out)
-        return self._out
+            return _ZERO3
+        fn = self.stiffness_at(position_m) * penetration - self.damping * float(n.dot(velocity_mps))
+        if fn <= 0.0:
+            return _ZERO3
+        return n * fn
 
-    def state(self) -> np.ndarray:
-        return self._k.copy()
+    def stiffness_along(self, positions_m: np.ndarray) -> np.ndarray:
+        """K (N/m) under each row of ``positions_m`` (N, 3): the true k_e along a logged path."""
+        a = np.asarray(positions_m, dtype=float) @ self.along - self._along_offset
+        return self.stiffness_values[np.searchsorted(self.boundaries, a, side="right")]
 
 
 class ForcePulses(ContactModel):

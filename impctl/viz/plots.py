@@ -401,10 +401,20 @@ def figure_jung_hsia_tracking(key: str, traj: Trajectory):
 def _true_stiffness(traj: Trajectory, summary: dict):
     """True k_e over time (N/m): a varying plane logs it as env_state; a plane's is in the scenario."""
     env = (summary.get("scenario") or {}).get("environment") or {}
-    if env.get("kind") == "varying_plane" and traj.env_state.ndim == 2 and traj.env_state.shape[1] == 1:
-        return traj.env_state[:, 0]
+    scale = float(traj.metadata.get("env_stiffness_scale", 1.0))
+    if env.get("kind") == "varying_plane":
+        # the patch under the logged tool path (impctl.sim.contact.VaryingStiffnessPlane's rule)
+        point = np.asarray(env["point_m"] if env.get("point_m") is not None
+                           else np.asarray(traj.tool_position[0]) + np.asarray(env["point_offset_m"]), dtype=float)
+        n = np.asarray(env["normal"], dtype=float)
+        n = n / np.linalg.norm(n)
+        along = np.asarray(env["along"], dtype=float)
+        along = along - (along @ n) * n
+        along = along / np.linalg.norm(along)
+        a = (np.asarray(traj.tool_position) - point) @ along
+        k = np.asarray(env["stiffness_npm"], dtype=float) * scale
+        return k[np.searchsorted(np.asarray(env.get("boundaries_m") or [], dtype=float), a, side="right")]
     if env.get("kind") == "plane":
-        scale = float(traj.metadata.get("env_stiffness_scale", 1.0))
         return np.full(len(traj), float(env["stiffness_npm"]) * scale)
     return None
 
