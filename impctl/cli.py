@@ -19,6 +19,7 @@ import time
 from pathlib import Path
 
 from .exceptions import ImpctlError
+from .units import with_unit
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
 
@@ -96,10 +97,8 @@ def _cmd_run(args) -> int:
     print(f"status: {summary['status']}" + (f" ({summary['status_reason']})" if summary.get("status_reason") else ""))
     metrics = summary["metrics"]
     for key, value in metrics.items():
-        if isinstance(value, (int, float)) and not isinstance(value, bool):
-            print(f"  {key}: {value:.6g}")
-        elif isinstance(value, str):
-            print(f"  {key}: {value}")
+        if isinstance(value, (int, float, str)) and not isinstance(value, bool):
+            print(f"  {key}: {with_unit(key, value)}")
     print(f"results: {out}/")
     # ran and failed (any status but ok / stopped) → 1; could not run (bad input, I/O) → 2
     return EXIT_OK if summary["status"] in ("ok", "stopped") else EXIT_FAILED

@@ -24,6 +24,7 @@ from .learning.runner import run_trials
 from .outcome import FailureLimits, assess_trial, pick_best_trial, saturation_fraction
 from .scenario import Experiment, Scenario, make_stop_rule, take_prebuilt
 from .trajectory import Trajectory, _json_default, atomic_write_text, save_trajectories
+from .units import units_of
 
 
 @dataclass
@@ -104,6 +105,7 @@ def _summary(scenario: Scenario, status: str, metrics: dict, trials: list, extra
         "trials": trials,
         "impctl_version": __version__,
         "seed": scenario.seed,
+        "units": units_of(metrics, *trials),  # the one table of metric units (impctl/units.py)
     }
     if extra:
         out.update(extra)

@@ -16,6 +16,7 @@ import numpy as np
 from .exceptions import ImpctlError
 from .model import RobotModel, load_robot
 from .trajectory import Trajectory, load_trajectories
+from .units import with_unit
 
 
 def robot_from_resolved(resolved: dict, base_dir: Path | None = None) -> RobotModel:
@@ -44,12 +45,18 @@ def environment_for_viewer(resolved: dict, tool_position0_m) -> dict:
 
 
 def trial_labels(summary: dict, keys) -> dict[str, str]:
-    """Labels such as "trial 1 (first)", "trial 7 (best)", "trial 12 (last)" for kept trials."""
+    """Labels such as "trial 1 (first)", "trial 7 (best)", "trial 12 (last)" for kept trials.
+
+    With a stop metric (``learner.stop.metric``), its value follows with its unit from the
+    one table of metric units (:mod:`impctl.units`): "trial 7 (best), force_rms_error_n = 0.41 N".
+    """
     metrics = summary.get("metrics", {})
     trials = summary.get("trials") or []
     best = metrics.get("best_trial")
     first = trials[0]["k"] if trials else None
     last = trials[-1]["k"] if trials else None
+    stop_metric = (((summary.get("scenario") or {}).get("learner") or {}).get("stop") or {}).get("metric")
+    records = {rec.get("k"): rec for rec in trials}
     labels = {}
     for key in keys:
         if not key.startswith("trial_"):
@@ -57,6 +64,9 @@ def trial_labels(summary: dict, keys) -> dict[str, str]:
         k = int(key.split("_")[1])
         tags = [name for name, value in (("first", first), ("best", best), ("last", last)) if value == k]
         labels[key] = f"trial {k}" + (f" ({', '.join(tags)})" if tags else "")
+        value = records.get(k, {}).get(stop_metric) if stop_metric else None
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            labels[key] += f", {stop_metric} = {with_unit(stop_metric, value)}"
     return labels
 
 

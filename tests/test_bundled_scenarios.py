@@ -24,9 +24,10 @@ import yaml
 from impctl import cli
 from impctl.resources import bundled_scenarios
 from impctl.trajectory import load_trajectories
+from impctl.units import metric_unit, units_of
 
 # --set overrides per kind of scenario: durations and trial counts only, never outputs
-LEARNING = ["learner.trials=3"]  # first, best and last can all differ
+LEARNING = ["learner.trials=2", "simulation.duration_s=0.5"]  # first and last; best is one of them
 SHORT = {
     "duan_doll_box": ["simulation.duration_s=1.5"],  # cost: the OS-ELM learning in the constructor
     "duan_placement": ["simulation.duration_s=1.5"],
@@ -149,6 +150,12 @@ def test_bundled_scenario_runs_with_default_outputs(name, tmp_path, capsys):
     assert f"status: {expected}" in captured.out
     if expected != "ok":
         assert summary["status_reason"] and all(t.get("reason") for t in summary["trials"] if t["status"] != "ok")
+    # every numeric metric written has a unit in the one table (impctl/units.py)
+    for record in [summary["metrics"], *summary["trials"]]:
+        for key, value in record.items():
+            if isinstance(value, (int, float)) and not isinstance(value, bool):
+                assert metric_unit(key) is not None, f"{name}: metric {key!r} has no unit in impctl/units.py"
+    assert summary["units"] == units_of(summary["metrics"], *summary["trials"])
     trajectories = load_trajectories(out / "trajectory.npz")
     if summary["trials"]:
         ks = [t["k"] for t in summary["trials"]]

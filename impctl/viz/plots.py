@@ -10,9 +10,10 @@ Generic, for any run:
   (learning runs).
 
 In the layout of the papers, when the data is present:
-- ``impedance_error_<trial>.png``: impedance error and positions at each chosen trial
-  (Li & Ge, Figs. 2–9: top row w per axis, bottom row actual and desired positions);
-  needs info key ``impedance_error`` (and uses ``position_error`` for joint references).
+- ``impedance_error_<trial>.png``: impedance error and positions at the first, best and last
+  trials and every 10th kept one (Li & Ge, Figs. 2–9 show k = 1, 10, 30: top row w per axis,
+  bottom row actual and desired positions); needs info key ``impedance_error`` (and uses
+  ``position_error`` for joint references).
 - ``interaction_force_trials.png``: interaction force through trials (Roveda et al., Fig. 6).
 - ``learned_gains.png``: learned force-tracking gain G_p and damping ratio ξ through trials
   (Roveda et al., Fig. 5); needs per-trial metrics ``Gp`` and ``xi``.
@@ -24,6 +25,12 @@ In the layout of the papers, when the data is present:
   axis (Jung & Hsia); needs info keys ``training_signal`` and ``nn_output``.
 - ``jung_hsia_force_<trial>.png``: pressing force vs f_d and k̂_e vs the true k_e (Jung & Hsia
   Fig. 9); needs info keys ``contact_force`` and ``stiffness_estimate``.
+
+Learning runs: every kept trial is coloured along one colormap with a colorbar (trial k); the
+first, best and last trials are drawn thicker and are the only legend entries. Legends sit
+outside the axes (one figure legend below them), only the coordinates that move are drawn (a
+planar arm: x and y), trial axes have integer ticks, and metric units come from the one table
+in :mod:`impctl.units`.
 """
 
 from __future__ import annotations
@@ -36,19 +43,24 @@ import numpy as np
 
 from ..exceptions import ImpctlError
 from ..trajectory import Trajectory, atomic_write_bytes
+from ..units import DIMENSIONLESS, metric_unit, unit_text
 
 AXES = ("x", "y", "z")
-_STYLES = ("-", "--", "-.", ":")
 _DPI = 100
+_CMAP = "viridis"
 # per-trial record keys that are not metrics to plot against k
 _NOT_METRICS = {"k", "status", "message", "reason", "divergence_reason", "stop", "stop_reason", "duration_s", "trial",
                 "best_trial"}
+# a coordinate "moves" when its range exceeds both of these (m or rad)
+_MOVE_ABS = 1e-6
+_MOVE_REL = 1e-3
 
 
 def _figure(rows: int, cols: int, *, size=(8.0, 6.0), sharex=True):
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=size, dpi=_DPI, layout="tight")
+    # constrained layout: suptitle, colorbar and the outside legend never overlap the axes
+    fig = Figure(figsize=size, dpi=_DPI, layout="constrained")
     axs = fig.subplots(rows, cols, sharex=sharex, squeeze=False)
     return fig, axs
 
@@ -63,16 +75,126 @@ def _save(fig, path: Path) -> Path:
     return path
 
 
+def _trial_k(key: str) -> int | None:
+    if key.startswith("trial_") and key[6:].isdigit():
+        return int(key[6:])
+    return None
+
+
 def _label(key: str) -> str:
     if key == "":
         return "run"
-    if key.startswith("trial_") and key[6:].isdigit():
-        return f"k = {int(key[6:])}"
-    return key
+    k = _trial_k(key)
+    return f"k = {k}" if k is not None else key
 
 
-def _style(i: int) -> str:
-    return _STYLES[i % len(_STYLES)]
+def unit_from_name(name: str) -> str:
+    """The unit of a metric from the one table (:mod:`impctl.units`); "unit unknown" if none."""
+    return unit_text(name)
+
+
+class TrialStyle:
+    """Colours and emphasis of the trials of a figure.
+
+    A learning run: trial k is coloured along one colormap (``viridis``, from the first to the
+    last trial of the run); the first, best and last trials are drawn thick and labelled
+    ("k = 1 (first)"), the others thin, translucent and unlabelled. A single run: one colour.
+    """
+
+    def __init__(self, keys, summary: dict | None = None):
+        from matplotlib import colormaps
+        from matplotlib.colors import ListedColormap, Normalize
+
+        summary = summary or {}
+        self.keys = list(keys)
+        ks = [k for k in (_trial_k(key) for key in self.keys) if k is not None]
+        records = [r.get("k") for r in (summary.get("trials") or []) if isinstance(r.get("k"), int)]
+        all_ks = sorted(set(ks) | set(records))
+        self.learning = len(all_ks) > 1
+        # viridis without its last, pale-yellow 15 %: the last trial stays visible on white
+        self.cmap = ListedColormap(colormaps[_CMAP](np.linspace(0.0, 0.85, 256)), name="viridis_dark")
+        lo, hi = (all_ks[0], all_ks[-1]) if all_ks else (1, 1)
+        self.norm = Normalize(vmin=lo, vmax=hi if hi > lo else lo + 1)
+        best = (summary.get("metrics") or {}).get("best_trial")
+        self.tags: dict[int, list[str]] = {}
+        if all_ks:
+            for name, k in (("first", all_ks[0]), ("best", best), ("last", all_ks[-1])):
+                if isinstance(k, int) and k in ks:
+                    self.tags.setdefault(k, []).append(name)
+
+    def emphasised(self, key: str) -> bool:
+        k = _trial_k(key)
+        return not self.learning or k in self.tags or k is None
+
+    def color(self, key: str):
+        k = _trial_k(key)
+        return self.cmap(self.norm(k)) if (self.learning and k is not None) else "C0"
+
+    def label(self, key: str) -> str | None:
+        k = _trial_k(key)
+        if not self.learning or k is None:
+            return None
+        return f"k = {k} ({', '.join(self.tags[k])})" if k in self.tags else None
+
+    def line(self, key: str, **extra) -> dict:
+        """Keyword arguments for ``ax.plot`` of trial ``key``."""
+        strong = self.emphasised(key)
+        kw = {"color": self.color(key), "lw": 1.8 if strong else 0.8, "alpha": 1.0 if strong else 0.45,
+              "zorder": 3 if strong else 2, "label": self.label(key)}
+        kw.update(extra)
+        return kw
+
+    def order(self, keys):
+        """Plain trials first, the emphasised ones on top."""
+        return sorted(keys, key=lambda key: (self.emphasised(key), _trial_k(key) or 0))
+
+    def finish(self, fig, axs, *, extra_handles=()) -> None:
+        """The colorbar (trial k, integer ticks) and one figure legend below the axes."""
+        from matplotlib.cm import ScalarMappable
+        from matplotlib.ticker import MaxNLocator
+
+        visible = [ax for ax in np.ravel(axs) if ax.get_visible()]
+        if self.learning:
+            sm = ScalarMappable(norm=self.norm, cmap=self.cmap)
+            cbar = fig.colorbar(sm, ax=visible, shrink=0.9, aspect=30, pad=0.02)
+            cbar.set_label("trial k")
+            cbar.ax.yaxis.set_major_locator(MaxNLocator(integer=True))
+        _figure_legend(fig, visible, extra_handles)
+
+
+def _figure_legend(fig, axes, extra_handles=()) -> None:
+    """One legend for the figure, outside (below) the axes; duplicate labels once."""
+    seen: dict[str, object] = {}
+    for ax in axes:
+        for handle, text in zip(*ax.get_legend_handles_labels()):
+            if text and not text.startswith("_") and text not in seen:
+                seen[text] = handle
+    for handle in extra_handles:
+        text = handle.get_label()
+        if text and text not in seen:
+            seen[text] = handle
+    if seen:
+        fig.legend(list(seen.values()), list(seen), loc="outside lower center",
+                   ncol=min(len(seen), 4), fontsize=8, frameon=False)
+
+
+def _integer_ticks(ax) -> None:
+    from matplotlib.ticker import MaxNLocator
+
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+
+
+def moving_axes(arrays, n: int) -> list[int]:
+    """Indices of the columns (of ``n``) that move in any of ``arrays`` (each (N, >= n))."""
+    ranges = np.zeros(n)
+    for a in arrays:
+        a = np.asarray(a, dtype=float)[:, :n]
+        finite = a[np.all(np.isfinite(a), axis=1)]
+        if len(finite):
+            ranges = np.maximum(ranges, finite.max(axis=0) - finite.min(axis=0))
+    top = ranges.max() if n else 0.0
+    moving = [i for i in range(n) if ranges[i] > _MOVE_ABS and ranges[i] > _MOVE_REL * top]
+    return moving or list(range(n))
 
 
 def _task(summary: dict) -> dict:
@@ -98,91 +220,118 @@ def _check_inputs(summary, trajectories) -> None:
                 f"plots: trajectories[{key!r}] is a {type(traj).__name__}, expected a Trajectory")
 
 
+def desired_cartesian(traj: Trajectory) -> np.ndarray:
+    """The desired tool position (m): the controller's own (info "desired_position", e.g. Duan's
+    dynamical system, whose scenario reference is a constant placeholder) when logged, else the
+    reference's (as the viewer draws it)."""
+    own = traj.info.get("desired_position")
+    if own is not None and np.shape(own) == (len(traj), 3) and traj.desired_position.shape[1] == 3:
+        return np.asarray(own, dtype=float)
+    return np.asarray(traj.desired_position, dtype=float)
+
+
+def _desired_handle():
+    from matplotlib.lines import Line2D
+
+    return Line2D([], [], color="k", ls="--", lw=1.0, label="desired")
+
+
 # --------------------------------------------------------------------------------------------
 # generic plots
 # --------------------------------------------------------------------------------------------
 
-def figure_tracking(trajectories: dict[str, Trajectory]):
-    """Desired (dashed, black) and actual positions over time per axis, and the error norm."""
+def figure_tracking(trajectories: dict[str, Trajectory], summary: dict | None = None):
+    """Desired (dashed, black) and actual positions over time per moving axis, and the error norm."""
     trajs = {k: t for k, t in trajectories.items() if len(t)}
     if not trajs:
         return None
+    style = TrialStyle(trajs, summary)
+    keys = style.order(trajs)
     first = next(iter(trajs.values()))
     cartesian = first.reference_space == "cartesian" and first.desired_position.shape[1] in (2, 3)
     if cartesian:
         dims = first.desired_position.shape[1]
-        fig, axs = _figure(dims + 1, 1, size=(8.0, 2.0 * (dims + 1)))
-        for j, (key, tr) in enumerate(trajs.items()):
-            for a in range(dims):
-                ax = axs[a, 0]
-                if j == 0 or len(trajs) > 1:
-                    ax.plot(tr.t, tr.desired_position[:, a], "k", ls=_style(j), lw=1.0, alpha=0.7,
-                            label=f"{AXES[a]}_d ({_label(key)})")
-                ax.plot(tr.t, tr.tool_position[:, a], ls=_style(j), lw=1.4,
-                        label=f"{AXES[a]} ({_label(key)})")
+        desired = {k: desired_cartesian(t) for k, t in trajs.items()}
+        shown = moving_axes([a for k, t in trajs.items() for a in (t.tool_position, desired[k])], dims)
+        fig, axs = _figure(len(shown) + 1, 1, size=(8.0, 1.9 * (len(shown) + 1) + 0.8))
+        for key in keys:
+            tr = trajs[key]
+            for row, a in enumerate(shown):
+                ax = axs[row, 0]
+                if style.emphasised(key):
+                    ax.plot(tr.t, desired[key][:, a], color="k", ls="--", lw=1.0, alpha=0.8, zorder=4)
+                ax.plot(tr.t, tr.tool_position[:, a], **style.line(key))
                 ax.set_ylabel(f"{AXES[a]} (m)")
-            err = np.linalg.norm(tr.tool_position[:, :dims] - tr.desired_position, axis=1)
-            axs[dims, 0].plot(tr.t, err * 1e3, ls=_style(j), label=_label(key))
-        axs[dims, 0].set_ylabel("‖x − x_d‖ (mm)")
-        for a in range(dims):
-            axs[a, 0].legend(fontsize=7, ncol=2, loc="best")
+            err = np.linalg.norm(tr.tool_position[:, :dims] - desired[key], axis=1)
+            axs[-1, 0].plot(tr.t, err * 1e3, **style.line(key, label=None))
+        axs[-1, 0].set_ylabel("‖x − x_d‖ (mm)")
+        if not style.learning:
+            for row in range(len(shown)):
+                axs[row, 0].lines[-1].set_label("actual")
     else:
-        fig, axs = _figure(2, 1, size=(8.0, 5.0))
-        for j, (key, tr) in enumerate(trajs.items()):
-            nq = min(tr.q.shape[1], tr.desired_position.shape[1])
-            for i in range(nq):
-                axs[0, 0].plot(tr.t, tr.desired_position[:, i] - tr.q[:, i], ls=_style(j), lw=1.0,
-                               label=f"joint {i + 1} ({_label(key)})" if j == 0 or len(trajs) > 1 else None)
-            axs[1, 0].plot(tr.t, np.linalg.norm(tr.desired_position[:, :nq] - tr.q[:, :nq], axis=1),
-                           ls=_style(j), label=_label(key))
-        axs[0, 0].set_ylabel("q_d − q (rad)")
-        axs[0, 0].legend(fontsize=7, ncol=3, loc="best")
-        axs[1, 0].set_ylabel("‖q_d − q‖ (rad)")
+        nq = min(first.q.shape[1], first.desired_position.shape[1])
+        errs = {k: t.desired_position[:, :nq] - t.q[:, :nq] for k, t in trajs.items()}
+        shown = moving_axes(list(errs.values()), nq)
+        fig, axs = _figure(len(shown) + 1, 1, size=(8.0, 1.6 * (len(shown) + 1) + 0.8))
+        for key in keys:
+            tr, e = trajs[key], errs[key]
+            for row, i in enumerate(shown):
+                axs[row, 0].plot(tr.t, e[:, i], **style.line(key))
+                axs[row, 0].set_ylabel(f"q{i + 1},d − q{i + 1} (rad)")
+            axs[-1, 0].plot(tr.t, np.linalg.norm(e, axis=1), **style.line(key, label=None))
+        axs[-1, 0].set_ylabel("‖q_d − q‖ (rad)")
+    for ax in axs[:, 0]:
+        ax.grid(True, alpha=0.3)
     axs[-1, 0].set_xlabel("time (s)")
-    axs[-1, 0].legend(fontsize=7, loc="best")
-    fig.suptitle("Position tracking: desired (dashed) and actual")
+    style.finish(fig, axs, extra_handles=[_desired_handle()] if cartesian else ())
+    fig.suptitle("Position tracking: desired (dashed) and actual" if cartesian
+                 else "Joint tracking error q_d − q")
     return fig
 
 
 def _with_force(trajectories: dict[str, Trajectory]) -> dict[str, Trajectory]:
-    return {k: t for k, t in trajectories.items()
-            if len(t) and np.any(np.nan_to_num(t.wrench_measured[:, :3]))}
+    """Trials with contact: a non-zero TRUE force (sensor noise alone makes no force figure)."""
+    def touched(t):
+        w = t.wrench_true if t.wrench_true.shape == t.wrench_measured.shape else t.wrench_measured
+        return np.any(np.nan_to_num(w[:, :3]))
+    return {k: t for k, t in trajectories.items() if len(t) and touched(t)}
 
 
 def figure_force(trajectories: dict[str, Trajectory], summary: dict):
-    """Measured force components (environment on robot, world axes) and the target, over time."""
+    """Measured force components that are non-zero (environment on robot, world axes) and the
+    force along the task axis with its target, over time."""
     trajs = _with_force(trajectories)
     if not trajs:
         return None
+    style = TrialStyle(trajs, summary)
     axis = _force_axis(summary)
     target = _task(summary).get("force_target_n")
-    fig, axs = _figure(4, 1, size=(8.0, 7.0))
-    for j, (key, tr) in enumerate(trajs.items()):
-        f = tr.wrench_measured[:, :3]
-        for a in range(3):
-            axs[a, 0].plot(tr.t, f[:, a], ls=_style(j), lw=1.0, label=_label(key))
-            axs[a, 0].set_ylabel(f"f_{AXES[a]} (N)")
-        axs[3, 0].plot(tr.t, f @ axis, ls=_style(j), lw=1.2, label=_label(key))
-    axs[3, 0].set_ylabel("f along task axis (N)")
+    # which components carry force: judged on the true wrench (the measured one adds sensor noise
+    # to components that are zero, e.g. f_z of a planar arm)
+    peak = np.zeros(3)
+    for tr in trajs.values():
+        true = tr.wrench_true if tr.wrench_true.shape == tr.wrench_measured.shape else tr.wrench_measured
+        peak = np.maximum(peak, np.nanmax(np.abs(np.nan_to_num(true[:, :3])), axis=0))
+    shown = [a for a in range(3) if peak[a] > 1e-6 and peak[a] > 0.01 * peak.max()] or [int(np.argmax(peak))]
+    fig, axs = _figure(len(shown) + 1, 1, size=(8.0, 1.8 * (len(shown) + 1) + 0.8))
+    for key in style.order(trajs):
+        f = trajs[key].wrench_measured[:, :3]
+        for row, a in enumerate(shown):
+            axs[row, 0].plot(trajs[key].t, f[:, a], **style.line(key))
+            axs[row, 0].set_ylabel(f"f_{AXES[a]} (N)")
+        axs[-1, 0].plot(trajs[key].t, f @ axis, **style.line(key))
+        if not style.learning:
+            for ax in axs[:, 0]:
+                ax.lines[-1].set_label("measured")
+    axs[-1, 0].set_ylabel("f along task axis (N)")
     if target is not None:
-        axs[3, 0].axhline(float(target), color="k", ls="--", lw=1.0, label=f"target {float(target):g} N")
-    axs[3, 0].legend(fontsize=7, loc="best")
-    axs[3, 0].set_xlabel("time (s)")
+        axs[-1, 0].axhline(float(target), color="k", ls="--", lw=1.0, label=f"target {float(target):g} N")
+    for ax in axs[:, 0]:
+        ax.grid(True, alpha=0.3)
+    axs[-1, 0].set_xlabel("time (s)")
+    style.finish(fig, axs)
     fig.suptitle(f"Measured interaction force (task axis {np.round(axis, 3).tolist()})")
     return fig
-
-
-_UNIT_SUFFIXES = (("_nspm", "N·s/m"), ("_npm", "N/m"), ("_nm", "N·m"), ("_mm", "mm"), ("_rad", "rad"),
-                  ("_hz", "Hz"), ("_n", "N"), ("_m", "m"), ("_s", "s"))
-
-
-def unit_from_name(name: str) -> str:
-    """The unit a metric's name ends with (``force_rms_error_n`` -> N); "–" (dimensionless) otherwise."""
-    low = name.lower()
-    for suffix, unit in _UNIT_SUFFIXES:
-        if low.endswith(suffix):
-            return unit
-    return "–"
 
 
 def _numeric_metric_series(trials: list[dict]) -> dict[str, tuple[np.ndarray, np.ndarray]]:
@@ -201,6 +350,12 @@ def _numeric_metric_series(trials: list[dict]) -> dict[str, tuple[np.ndarray, np
     return {name: (np.array(ks), np.array(vs)) for name, (ks, vs) in out.items() if len(ks) >= 2}
 
 
+def _best_line(ax, summary: dict):
+    best = (summary.get("metrics") or {}).get("best_trial")
+    if isinstance(best, int):
+        ax.axvline(best, color="C3", ls=":", lw=1.2, label=f"best trial k = {best}")
+
+
 def figure_metrics_per_trial(summary: dict):
     """Every numeric per-trial metric against the trial number k (log scale when it spans decades)."""
     trials = summary.get("trials") or []
@@ -210,21 +365,31 @@ def figure_metrics_per_trial(summary: dict):
     names = sorted(series)
     cols = 2 if len(names) > 3 else 1
     rows = math.ceil(len(names) / cols)
-    fig, axs = _figure(rows, cols, size=(8.0 if cols == 2 else 7.0, max(2.0 * rows, 3.0)))
+    fig, axs = _figure(rows, cols, size=(8.0 if cols == 2 else 7.0, max(1.9 * rows + 0.8, 3.0)))
     for i, name in enumerate(names):
         ax = axs[i // cols, i % cols]
         ks, vs = series[name]
-        ax.plot(ks, vs, "o-", ms=3)
+        ax.plot(ks, vs, "o-", ms=3, color="C0")
+        _best_line(ax, summary)
         ax.set_title(name, fontsize=9)
-        ax.set_ylabel(f"({unit_from_name(name)})")
+        unit = metric_unit(name)
+        ax.set_ylabel(f"({unit_text(name)})" if unit != "count" else "(count)")
         if np.all(vs > 0) and vs.max() / vs.min() > 20:
             ax.set_yscale("log")
+        else:  # no "1e-5+1.9429e-1" offset text colliding with the title
+            ax.ticklabel_format(axis="y", useOffset=False)
         ax.grid(True, alpha=0.3)
+        _integer_ticks(ax)
     for i in range(len(names), rows * cols):
         axs[i // cols, i % cols].set_visible(False)
     for c in range(cols):
         axs[rows - 1, c].set_xlabel("trial k")
-    fig.suptitle("Per-trial metrics (units in the metric names)")
+        axs[rows - 1, c].xaxis.set_tick_params(labelbottom=True)
+    if rows > 1 and len(names) % cols:  # the last row's empty cell: label the axis above it
+        axs[rows - 2, cols - 1].set_xlabel("trial k")
+        axs[rows - 2, cols - 1].xaxis.set_tick_params(labelbottom=True)
+    _figure_legend(fig, [axs[0, 0]])
+    fig.suptitle("Per-trial metrics")
     return fig
 
 
@@ -239,9 +404,9 @@ def figure_impedance_error(key: str, traj: Trajectory):
     w = np.asarray(traj.info["impedance_error"], dtype=float)
     if w.ndim == 1:
         w = w[:, None]
-    d = min(w.shape[1], 3)
     joint_w = w.shape[1] == traj.v.shape[1]
     w_unit = "N·m" if joint_w else "N"
+    w_shown = moving_axes([w], min(w.shape[1], 3))
     cartesian = traj.reference_space == "cartesian"
     if cartesian:
         pd = np.asarray(traj.desired_position, dtype=float)
@@ -253,47 +418,52 @@ def figure_impedance_error(key: str, traj: Trajectory):
         dims = min(traj.q.shape[1], traj.desired_position.shape[1], 3)
         actual, desired = traj.q[:, :dims], traj.desired_position[:, :dims]
         unit, names = "rad", tuple(f"q{i + 1}" for i in range(dims))
-    cols = max(d, dims)
-    fig, axs = _figure(2, cols, size=(4.0 * cols, 6.0))
+    p_shown = moving_axes([actual, desired], dims)
+    cols = max(len(w_shown), len(p_shown))
+    fig, axs = _figure(2, cols, size=(3.6 * cols + 0.8, 5.6))
     for i in range(cols):
         ax = axs[0, i]
-        if i < d:
-            label = f"joint {i + 1}" if joint_w else AXES[i]
-            ax.plot(traj.t, w[:, i], lw=1.2)
-            ax.set_ylabel(f"impedance error w ({w_unit})")
-            ax.set_title(f"w, {label}", fontsize=9)
+        if i < len(w_shown):
+            c = w_shown[i]
+            label = f"joint {c + 1}" if joint_w else AXES[c]
+            ax.plot(traj.t, w[:, c], lw=1.2, color="C2", label="impedance error w")
+            ax.set_ylabel(f"w, {label} ({w_unit})")
+            ax.grid(True, alpha=0.3)
         else:
             ax.set_visible(False)
         ax = axs[1, i]
-        if i < dims:
-            ax.plot(traj.t, desired[:, i], "k--", lw=1.0, label=f"{names[i]}_d")
-            ax.plot(traj.t, actual[:, i], lw=1.4, label=names[i])
-            ax.set_ylabel(f"position ({unit})")
-            ax.legend(fontsize=8, loc="best")
+        if i < len(p_shown):
+            c = p_shown[i]
+            ax.plot(traj.t, desired[:, c], "k--", lw=1.0, label="desired")
+            ax.plot(traj.t, actual[:, c], lw=1.4, color="C0", label="actual")
+            ax.set_ylabel(f"{names[c]} ({unit})")
+            ax.grid(True, alpha=0.3)
         else:
             ax.set_visible(False)
         axs[1, i].set_xlabel("time (s)")
+    _figure_legend(fig, [ax for ax in axs.ravel() if ax.get_visible()])
     fig.suptitle(f"Impedance error, actual and desired trajectory at {_label(key)}")
     return fig
 
 
 def figure_interaction_force_trials(trajectories: dict[str, Trajectory], summary: dict):
-    """Roveda et al., Fig. 6: interaction force along the task axis at the chosen trials, overlaid."""
+    """Roveda et al., Fig. 6: interaction force along the task axis at the kept trials, overlaid."""
     trajs = _with_force(trajectories)
     if len(trajs) < 2:
         return None
+    style = TrialStyle(trajs, summary)
     axis = _force_axis(summary)
     target = _task(summary).get("force_target_n")
-    fig, axs = _figure(1, 1, size=(8.0, 4.0))
+    fig, axs = _figure(1, 1, size=(8.0, 4.4))
     ax = axs[0, 0]
-    for j, (key, tr) in enumerate(trajs.items()):
-        ax.plot(tr.t, tr.wrench_measured[:, :3] @ axis, ls=_style(j), lw=1.2, label=_label(key))
+    for key in style.order(trajs):
+        ax.plot(trajs[key].t, trajs[key].wrench_measured[:, :3] @ axis, **style.line(key))
     if target is not None:
         ax.axhline(float(target), color="k", ls="--", lw=1.0, label=f"target {float(target):g} N")
     ax.set_xlabel("time (s)")
     ax.set_ylabel("interaction force (N)")
-    ax.legend(fontsize=8, loc="best")
     ax.grid(True, alpha=0.3)
+    style.finish(fig, axs)
     fig.suptitle("Interaction force through trials")
     return fig
 
@@ -304,14 +474,17 @@ def figure_learned_gains(summary: dict):
     if "Gp" not in series and "xi" not in series:
         return None
     names = [n for n in ("Gp", "xi") if n in series]
-    fig, axs = _figure(len(names), 1, size=(7.0, 2.6 * len(names)))
-    labels = {"Gp": "force-tracking gain G_p (–)", "xi": "damping ratio ξ (–)"}
+    fig, axs = _figure(len(names), 1, size=(7.0, 2.6 * len(names) + 0.6))
+    labels = {"Gp": "force-tracking gain G_p", "xi": "damping ratio ξ"}
     for i, name in enumerate(names):
         ks, vs = series[name]
         axs[i, 0].plot(ks, vs, "o-", ms=3)
-        axs[i, 0].set_ylabel(labels[name])
+        _best_line(axs[i, 0], summary)
+        axs[i, 0].set_ylabel(f"{labels[name]} ({metric_unit(name) or DIMENSIONLESS})")
         axs[i, 0].grid(True, alpha=0.3)
+        _integer_ticks(axs[i, 0])
     axs[-1, 0].set_xlabel("trial k")
+    _figure_legend(fig, [axs[0, 0]])
     fig.suptitle("Learned force-tracking gain and damping ratio through trials")
     return fig
 
@@ -325,51 +498,55 @@ def _diag_series(values) -> np.ndarray | None:
     return None
 
 
-def figure_profile(trajectories: dict[str, Trajectory], key: str, symbol: str, unit: str, title: str):
+def figure_profile(trajectories: dict[str, Trajectory], key: str, symbol: str, unit: str, title: str,
+                   summary: dict | None = None):
     """Duan et al., Figs. 8–9: the diagonal (x, y, z) of a logged gain matrix over time."""
     trajs = {k: t for k, t in trajectories.items() if key in t.info and len(t)}
-    if not trajs:
-        return None
-    fig, axs = _figure(3, 1, size=(7.0, 6.0))
-    drew = False
-    for j, (name, tr) in enumerate(trajs.items()):
+    diags = {}
+    for name, tr in trajs.items():
         diag = _diag_series(tr.info[key])
-        if diag is None or len(diag) != len(tr):
-            continue
-        for a in range(diag.shape[1]):
-            axs[a, 0].plot(tr.t, diag[:, a], ls=_style(j), lw=1.2, label=_label(name))
-            axs[a, 0].set_ylabel(f"{symbol}_{AXES[a]} ({unit})")
-        drew = True
-    if not drew:
+        if diag is not None and len(diag) == len(tr):
+            diags[name] = diag
+    if not diags:
         return None
-    for a in range(3):
-        if not axs[a, 0].lines:
-            axs[a, 0].set_visible(False)
-    if len(trajs) > 1:
-        axs[0, 0].legend(fontsize=8, loc="best")
+    style = TrialStyle(diags, summary)
+    n = max(d.shape[1] for d in diags.values())
+    fig, axs = _figure(n, 1, size=(7.0, 1.9 * n + 0.8))
+    for name in style.order(diags):
+        diag = diags[name]
+        for a in range(diag.shape[1]):
+            axs[a, 0].plot(trajs[name].t, diag[:, a], **style.line(name))
+            axs[a, 0].set_ylabel(f"{symbol}_{AXES[a]} ({unit})")
+    for ax in axs[:, 0]:
+        ax.grid(True, alpha=0.3)
     axs[-1, 0].set_xlabel("time (s)")
+    style.finish(fig, axs)
     fig.suptitle(title)
     return fig
 
 
-def figure_gamma_eigenvalues(trajectories: dict[str, Trajectory]):
+def figure_gamma_eigenvalues(trajectories: dict[str, Trajectory], summary: dict | None = None):
     """Duan et al., Fig. 10: eigenvalues of Γ (eq. (28)) over time; < 0: the stability condition holds."""
     trajs = {k: t for k, t in trajectories.items() if "gamma_max_eig" in t.info and len(t)}
     if not trajs:
         return None
-    fig, axs = _figure(1, 1, size=(7.0, 3.5))
+    style = TrialStyle(trajs, summary)
+    fig, axs = _figure(1, 1, size=(7.0, 3.8))
     ax = axs[0, 0]
-    for j, (name, tr) in enumerate(trajs.items()):
-        g = np.asarray(tr.info["gamma_max_eig"], dtype=float)
+    styles = ("-", "--", "-.", ":")
+    for name in style.order(trajs):
+        g = np.asarray(trajs[name].info["gamma_max_eig"], dtype=float)
         g = g.reshape(len(g), -1)
         for c in range(g.shape[1]):
-            ax.plot(tr.t, g[:, c], ls=_style(j), lw=1.2,
-                    label=f"{_label(name)}" + (f", λ{c + 1}" if g.shape[1] > 1 else ""))
+            kw = style.line(name, ls=styles[c % len(styles)])
+            if g.shape[1] > 1:
+                kw["label"] = f"λ{c + 1}" + (f", {kw['label']}" if kw["label"] else "")
+            ax.plot(trajs[name].t, g[:, c], **kw)
     ax.axhline(0.0, color="k", lw=0.8)
     ax.set_xlabel("time (s)")
     ax.set_ylabel("eigenvalue of Γ (N/(m·s))")
-    ax.legend(fontsize=8, loc="best")
     ax.grid(True, alpha=0.3)
+    style.finish(fig, axs)
     fig.suptitle("Eigenvalues of Γ for the variable stiffness and damping (stable when < 0)")
     return fig
 
@@ -437,7 +614,6 @@ def figure_jung_hsia_force(key: str, traj: Trajectory, summary: dict):
     if params.get("target_force_n") is not None:
         axs[0, 0].axhline(float(params["target_force_n"]), color="k", ls="--", lw=1.0, label="f_d")
     axs[0, 0].set_ylabel("pressing force (N)")
-    axs[0, 0].legend(fontsize=8, loc="best")
     k_hat = np.asarray(info["stiffness_estimate"], dtype=float)
     axs[1, 0].plot(traj.t, k_hat, lw=1.2, label="k̂_e (25)")
     k_true = _true_stiffness(traj, summary)
@@ -447,7 +623,7 @@ def figure_jung_hsia_force(key: str, traj: Trajectory, summary: dict):
         axs[1, 0].set_yscale("log")
     axs[1, 0].set_ylabel("environment stiffness (N/m)")
     axs[1, 0].set_xlabel("time (s)")
-    axs[1, 0].legend(fontsize=8, loc="best")
+    _figure_legend(fig, axs.ravel())  # one legend below the axes, as every figure here
     fig.suptitle(f"Jung & Hsia: force tracking with on-line stiffness estimation ({_label(key)})")
     return fig
 
@@ -456,26 +632,35 @@ def _safe_name(key: str) -> str:
     return "".join(c if (c.isalnum() or c in "_-") else "_" for c in (key or "run"))
 
 
+def _impedance_error_keys(trajectories: dict[str, Trajectory], summary: dict) -> list[str]:
+    """The trials with a Li & Ge panel: first, best, last and every 10th kept one (k = 1, 10, 30 …)."""
+    keys = [k for k in trajectories if _trial_k(k) is not None]
+    if not keys:
+        return list(trajectories)
+    style = TrialStyle(keys, summary)
+    return [k for k in keys if _trial_k(k) in style.tags or _trial_k(k) % 10 == 0]
+
+
 def figures(summary: dict, trajectories: dict[str, Trajectory]) -> dict:
     """File name -> matplotlib Figure, for every plot the data supports (nothing is written)."""
     _check_inputs(summary, trajectories)
     figs = {
-        "tracking.png": figure_tracking(trajectories),
+        "tracking.png": figure_tracking(trajectories, summary),
         "force.png": figure_force(trajectories, summary),
         "metrics_per_trial.png": figure_metrics_per_trial(summary),
     }
-    for key, traj in trajectories.items():
-        figs[f"impedance_error_{_safe_name(key)}.png"] = figure_impedance_error(key, traj)
-        figs[f"jung_hsia_tracking_{_safe_name(key)}.png"] = figure_jung_hsia_tracking(key, traj)
-        figs[f"jung_hsia_force_{_safe_name(key)}.png"] = figure_jung_hsia_force(key, traj, summary)
+    for key in _impedance_error_keys(trajectories, summary):
+        figs[f"impedance_error_{_safe_name(key)}.png"] = figure_impedance_error(key, trajectories[key])
+        figs[f"jung_hsia_tracking_{_safe_name(key)}.png"] = figure_jung_hsia_tracking(key, trajectories[key])
+        figs[f"jung_hsia_force_{_safe_name(key)}.png"] = figure_jung_hsia_force(key, trajectories[key], summary)
     figs.update({
         "interaction_force_trials.png": figure_interaction_force_trials(trajectories, summary),
         "learned_gains.png": figure_learned_gains(summary),
         "stiffness_profile.png": figure_profile(trajectories, "stiffness", "K", "N/m",
-                                                "Variable stiffness profiles"),
+                                                "Variable stiffness profiles", summary),
         "damping_profile.png": figure_profile(trajectories, "damping", "D", "N·s/m",
-                                              "Variable damping profiles"),
-        "gamma_eigenvalues.png": figure_gamma_eigenvalues(trajectories),
+                                              "Variable damping profiles", summary),
+        "gamma_eigenvalues.png": figure_gamma_eigenvalues(trajectories, summary),
     })
     return {name: fig for name, fig in figs.items() if fig is not None}
 
