@@ -41,6 +41,7 @@ NAMED: dict[str, str] = {
     "force_overshoot": DIMENSIONLESS,  # fraction of the target
     "k": "count",
     "trials_run": "count",
+    "trials_not_ok": "count",
     "best_trial": "count",
     "P_ratio_best_to_no_compensation": DIMENSIONLESS,
 }
@@ -63,6 +64,7 @@ SUFFIXES: tuple[tuple[str, str], ...] = (
     ("_m", "m"),
     ("_s", "s"),
     ("_ratio", DIMENSIONLESS),
+    ("_fraction", DIMENSIONLESS),  # e.g. saturation_fraction: share of the control samples
 )
 """Name suffix -> unit, longest match first (``_nspm`` before ``_npm`` before ``_m``)."""
 

@@ -13,6 +13,7 @@ from impctl.units import metric_unit, units_of, with_unit
     ("force_rms_error_n", "N"), ("position_error_rms_m", "m"), ("torque_total_variation_nm", "N·m"),
     ("force_settling_time_s", "s"), ("z_bar_max_radps", "rad/s"), ("G_d_nspm", "N·s/m"),
     ("stiffness_npm", "N/m"), ("joint_error_max_rad", "rad"), ("lambda_max_n2", "N²"),
+    ("saturation_fraction", "–"),
 ])
 def test_units_of_metric_names(name, unit):
     assert metric_unit(name) == unit
