@@ -35,6 +35,7 @@ from impctl.identification import (
     write_model_file,
 )
 from impctl.identification.least_squares import log_cholesky_to_parameters, parameters_to_log_cholesky
+from impctl.identification.model_file import InconsistentModelWarning
 from impctl.model import load_robot
 
 ARMATURE = np.array([1.5, 1.5, 0.6, 0.2, 0.2, 0.2])
@@ -273,7 +274,12 @@ def test_model_file_round_trip_reproduces_predictions(tmp_path, truth, nominal, 
     doc = write_model_file(path, res, nominal)
     assert doc["standard_parameters_method"] == "min_norm_correction"
     assert doc["base_parameters_max_deviation"] < 1e-8
-    robot, fr = load_identified_model(path, ur10)
+    # an OLS/WLS fit corrected by the minimum norm is not physically consistent: refused by default
+    assert doc["physically_consistent"] is False
+    with pytest.raises(ModelError, match=r"physically inconsistent inertial parameters \(bodies\[0\]"):
+        load_identified_model(path, ur10)
+    with pytest.warns(InconsistentModelWarning, match="granting a physically inconsistent model"):
+        robot, fr = load_identified_model(path, ur10, on_inconsistent="warn")
     d = robot.create_data()
     tau = np.array(
         [pin.rnea(robot.model, d, q, v, a) for q, v, a in zip(val.q, val.v, val.a, strict=True)]
@@ -361,8 +367,10 @@ def test_identify_from_scenario_writes_outputs(tmp_path):
     rms = np.array(summary["validation"]["rms_nm"])
     assert np.all(np.abs(rms / sigma - 1) < 0.2)
     assert "| [N m] | 1 | 2 | 3 | 4 | 5 | 6 |" in (out / "validation.md").read_text()
-    robot, fr = load_identified_model(out / "model.yaml", load_robot("ur10"))
+    with pytest.warns(InconsistentModelWarning):
+        robot, fr = load_identified_model(out / "model.yaml", load_robot("ur10"), on_inconsistent="warn")
     assert robot.model.armature[3] > 0 and isinstance(fr, ViscousCoulomb)
+    assert any("physically inconsistent" in n for n in summary["notes"])
     # a log written by the run identifies again through the log path (70/30 split)
     again = identify_from_source(out / "training_data.npz", tmp_path / "again")
     assert again["kind"] == "log" and again["n_base_parameters"] == 52
@@ -373,3 +381,31 @@ def test_identify_from_scenario_writes_outputs(tmp_path):
 
     with pytest.raises(ScenarioError, match="unknown key.*metod"):
         identify_from_source(path, out)
+
+
+def test_physically_consistent_model_file_loads_and_a_marked_inconsistent_one_warns(tmp_path, truth, nominal, ur10):
+    train = _data(truth, "III", 20.0, 50.0, np.random.default_rng(3), 0.5)
+    res = identify(train, nominal, armature=True, method="physically_consistent", max_evaluations=100)
+    path = tmp_path / "pc.yaml"
+    doc = write_model_file(path, res, nominal)
+    assert doc["physically_consistent"] is True
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        load_identified_model(path, ur10)                      # no warning, no error
+    # one body made non-physical by hand (Ixx > Iyy + Izz: a triangle inequality broken)
+    bad = yaml.safe_load(path.read_text())
+    p = bad["bodies"][3]["parameters"]
+    p[4] = 10.0 * (abs(p[6]) + abs(p[9]) + 1.0)
+    path.write_text(yaml.safe_dump(bad))
+    with pytest.raises(ModelError, match=r"bodies\[3\] \(wrist_1_joint\): smallest pseudo-inertia eigenvalue -"):
+        load_identified_model(path, ur10)
+    bad["accept_physically_inconsistent"] = True
+    path.write_text(yaml.safe_dump(bad))
+    with pytest.warns(InconsistentModelWarning, match=r"bodies\[3\]"):
+        load_identified_model(path, ur10)
+    bad["accept_physically_inconsistent"] = "yes"
+    path.write_text(yaml.safe_dump(bad))
+    with pytest.raises(ModelError, match="accept_physically_inconsistent must be true or false"):
+        load_identified_model(path, ur10)

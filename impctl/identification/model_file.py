@@ -10,6 +10,12 @@ parameter vector that reproduces the identified base parameters (K π = β̂):
   directions the data cannot see keep their nominal values. The file says per body whether the
   result is physically consistent (m > 0, pseudo-inertia positive definite).
 
+Loading checks physical consistency (Wensing, Kim, Slotine 2017: the 4×4 pseudo-inertia
+J = [[½tr(I)·1 − I, m c], [m cᵀ, m]] must be positive definite for a body to exist): a file with an
+inconsistent body is refused, because a controller granted it may get an indefinite M(q), unless
+the file says ``accept_physically_inconsistent: true`` (or the caller passes
+``on_inconsistent="warn"``); then it loads with an :class:`InconsistentModelWarning`.
+
 Format (YAML, version 1)::
 
     format: impctl-identified-model
@@ -23,6 +29,8 @@ Format (YAML, version 1)::
     bodies:                           # one per joint, in joint order
       - {joint: shoulder_pan_joint, parameters: [10 numbers], mass_kg: .., com_m: [..],
          physically_consistent: true}
+    physically_consistent: true       # every body's pseudo-inertia positive definite
+    accept_physically_inconsistent: false   # set true by hand to grant an inconsistent model anyway
     armature_kgm2: [n numbers]        # reflected rotor inertia (Pinocchio model.armature)
     friction: {kind: viscous_coulomb, viscous: [..], coulomb: [..], offset: [..],
                smoothing_velocity: 0.01} | {kind: exponential, eta1..eta4, ...} | null
@@ -34,6 +42,7 @@ Format (YAML, version 1)::
 from __future__ import annotations
 
 import dataclasses
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -44,7 +53,7 @@ from ..exceptions import ModelError
 from ..friction import FrictionModel, friction_from_config
 from ..model import RobotModel
 from ..trajectory import atomic_write_text
-from .least_squares import is_physically_consistent
+from .least_squares import is_physically_consistent, pseudo_inertia
 from .regressor import INERTIAL_FIELDS, INERTIAL_UNITS
 from .result import IdentificationResult, friction_to_dict
 
@@ -55,6 +64,8 @@ __all__ = [
     "write_model_file",
     "load_identified_model",
     "model_from_result",
+    "InconsistentModelWarning",
+    "inconsistent_bodies",
 ]
 
 FORMAT = "impctl-identified-model"
@@ -63,6 +74,21 @@ _METHOD_NAMES = {
     "physically_consistent": "physically_consistent_fit",
     "roveda_mass_com": "roveda_mass_com_fit",
 }
+
+
+class InconsistentModelWarning(UserWarning):
+    """A physically inconsistent identified model was granted on request."""
+
+
+def inconsistent_bodies(pi: np.ndarray, n: int) -> list[tuple[int, float]]:
+    """[(body index, smallest pseudo-inertia eigenvalue (kg·m²)), ...] of the bodies of π (10 n,)
+    whose mass is not positive or whose pseudo-inertia is not positive definite."""
+    bad = []
+    for j in range(n):
+        p = np.asarray(pi[10 * j : 10 * j + 10], dtype=float)
+        if not is_physically_consistent(p):
+            bad.append((j, float(np.linalg.eigvalsh(pseudo_inertia(p))[0])))
+    return bad
 
 
 def full_standard_parameters(result: IdentificationResult, nominal: RobotModel) -> tuple[np.ndarray, str]:
@@ -123,6 +149,8 @@ def write_model_file(path: str | Path, result: IdentificationResult, nominal: Ro
         "inertia_reference": "inertia about the joint-frame origin in joint-frame axes "
         "(Pinocchio Inertia.toDynamicParameters); m·c is the first moment",
         "standard_parameters_method": method,
+        "physically_consistent": all(b["physically_consistent"] for b in bodies),
+        "accept_physically_inconsistent": False,
         "bodies": bodies,
         "armature_kgm2": [float(x) for x in (pi[layout.armature_slice] if layout.armature else np.zeros(n))],
         "friction": None if fr is None else friction_to_dict(fr),
@@ -144,12 +172,18 @@ def write_model_file(path: str | Path, result: IdentificationResult, nominal: Ro
     return doc
 
 
-def load_identified_model(path: str | Path, nominal_robot: RobotModel) -> tuple[RobotModel, FrictionModel | None]:
+def load_identified_model(
+    path: str | Path, nominal_robot: RobotModel, *, on_inconsistent: str = "refuse"
+) -> tuple[RobotModel, FrictionModel | None]:
     """Read a model file: (the nominal robot with the file's inertias and armature, friction or None).
 
     Raises ModelError when the file is missing, malformed, or made for another robot (name, joint
-    names or joint count differ from ``nominal_robot``).
+    names or joint count differ from ``nominal_robot``), and when a body is physically
+    inconsistent (pseudo-inertia not positive definite), unless ``on_inconsistent="warn"`` or the
+    file's ``accept_physically_inconsistent: true``: then an :class:`InconsistentModelWarning`.
     """
+    if on_inconsistent not in ("refuse", "warn"):
+        raise ModelError(f"on_inconsistent: expected 'refuse' or 'warn', got {on_inconsistent!r}")
     path = Path(path)
     if not path.is_file():
         raise ModelError(f"identified model file {str(path)!r} does not exist")
@@ -193,6 +227,21 @@ def load_identified_model(path: str | Path, nominal_robot: RobotModel) -> tuple[
     for j in range(n):
         if not pi[10 * j] > 0:
             raise ModelError(f"{path}: body {j} ({names[j]}) has mass {pi[10 * j]} kg; a model needs positive masses")
+    bad = inconsistent_bodies(pi, n)
+    if bad:
+        accept = doc.get("accept_physically_inconsistent", False)
+        if not isinstance(accept, bool):
+            raise ModelError(f"{path}: accept_physically_inconsistent must be true or false, got {accept!r}")
+        what = ", ".join(f"bodies[{j}] ({names[j]}): smallest pseudo-inertia eigenvalue {lam:.3g} kg·m²"
+                         for j, lam in bad)
+        if on_inconsistent == "refuse" and not accept:
+            raise ModelError(
+                f"{path}: physically inconsistent inertial parameters ({what}); the pseudo-inertia must be "
+                "positive definite, or the controller's M(q) may not be. Re-identify with method: "
+                "physically_consistent, or set accept_physically_inconsistent: true in the file to use it anyway"
+            )
+        warnings.warn(f"{path}: granting a physically inconsistent model ({what})", InconsistentModelWarning,
+                      stacklevel=2)
     robot = nominal_robot.with_inertial_parameters(pi)
     arm = doc.get("armature_kgm2")
     if arm is not None:

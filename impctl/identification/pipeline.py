@@ -652,7 +652,15 @@ def _run(
     files["parameters"] = str(out_dir / "identified_parameters.yaml")
     write_parameters(files["parameters"], result, {"source": meta["source"]})
     files["model"] = str(out_dir / "model.yaml")
-    write_model_file(files["model"], result, nominal, source=meta["source"])
+    model_doc = write_model_file(files["model"], result, nominal, source=meta["source"])
+    if not model_doc["physically_consistent"]:
+        bad = [j for j, b in enumerate(model_doc["bodies"]) if not b["physically_consistent"]]
+        msg = (f"model.yaml: bodies {bad} are physically inconsistent (pseudo-inertia not positive "
+               f"definite) after the {result.method} fit; 'controller.model: identified:' refuses this file "
+               "unless it is re-identified with method: physically_consistent or marked "
+               "accept_physically_inconsistent: true")
+        progress(f"warning: {msg}")
+        result.notes.append(msg)
     files["report"] = str(out_dir / "validation.md")
     write_report(
         files["report"],
