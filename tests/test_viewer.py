@@ -325,3 +325,19 @@ def test_live_viewer_listens_on_loopback_only(planar):
     finally:
         url.close()
     assert url.process.poll() is not None
+
+
+def test_planar_arm_is_seen_along_its_plane_normal_and_a_wall_across_it_is_a_band(planar):
+    """#19: a planar arm (every joint about world z) is viewed from (almost) along z; a wall
+    across its plane is drawn as a band along the plane, not a square filling the view."""
+    robot, traj, _ = planar
+    assert viewer._planar_normal(robot, traj.q[0]) == pytest.approx([0.0, 0.0, 1.0])
+    assert viewer._planar_normal(load_robot("ur10"), np.zeros(6)) is None
+    scene = viewer.build_scene(robot, {"": traj}, environment=PLANE)
+    view = np.asarray(scene.camera_position_m) - np.asarray(scene.camera_target_m)
+    angle = np.degrees(np.arccos(view[2] / np.linalg.norm(view)))
+    assert angle == pytest.approx(viewer.PLANAR_TILT_DEG, abs=1e-6)
+    (surface,) = [c for c in scene.commands if c["type"] == "set_object" and c["path"].endswith("environment/surface")]
+    geometry = surface["object"]["geometries"][0]
+    dims = sorted([geometry["width"], geometry["height"], geometry["depth"]])
+    assert dims[1] <= 0.05 < dims[2]  # thin (5 mm), a narrow band across the arm's plane, long along it

@@ -360,14 +360,16 @@ def camera_pose(points_m: np.ndarray, *, direction=(1.2, 0.9, 0.7), fov_deg: flo
 
 
 def view_direction(points_m: np.ndarray, horizontal, *, side_deg: float = 40.0, elevation_deg: float = 15.0,
-                   planar_tolerance: float = 0.05, planar_tilt_deg: float = 25.0) -> np.ndarray:
+                   planar_tolerance: float = 0.05, planar_tilt_deg: float = 25.0,
+                   plane_normal=None) -> np.ndarray:
     """Unit direction from the target to the camera (world).
 
     If the points lie near a plane (smallest principal extent below ``planar_tolerance`` of
-    the largest), look along the plane's normal, on the upper side, tilted by
-    ``planar_tilt_deg`` towards ``horizontal`` (a planar arm seen from above). Otherwise look
-    from ``horizontal`` (e.g. from the robot base towards the tool) turned ``side_deg`` about
-    z, at ``elevation_deg`` above the horizon (a low view shows what lies under a tool).
+    the largest), or ``plane_normal`` is given (a planar arm's joint axis), look along the
+    plane's normal, on the upper side, tilted by ``planar_tilt_deg`` towards ``horizontal`` (a
+    planar arm seen from above). Otherwise look from ``horizontal`` (e.g. from the robot base
+    towards the tool) turned ``side_deg`` about z, at ``elevation_deg`` above the horizon (a
+    low view shows what lies under a tool).
     """
     P = np.asarray(points_m, dtype=float).reshape(-1, 3)
     P = P[np.all(np.isfinite(P), axis=1)]
@@ -376,18 +378,23 @@ def view_direction(points_m: np.ndarray, horizontal, *, side_deg: float = 40.0, 
     h = h / np.linalg.norm(h) if np.linalg.norm(h) > 1e-9 else np.array([1.0, 0.0, 0.0])
     a = math.radians(side_deg)
     side = np.array([math.cos(a) * h[0] - math.sin(a) * h[1], math.sin(a) * h[0] + math.cos(a) * h[1], 0.0])
-    if len(P) >= 3:
+    n = None
+    if plane_normal is not None:
+        n = np.asarray(plane_normal, dtype=float).reshape(3)
+        n = n / np.linalg.norm(n)
+    elif len(P) >= 3:
         _, sv, vt = np.linalg.svd(P - P.mean(axis=0), full_matrices=False)
         if sv[0] > 0 and sv[-1] < planar_tolerance * sv[0]:
             n = vt[-1] / np.linalg.norm(vt[-1])
-            if n[2] < 0 or (abs(n[2]) < 1e-9 and n @ side < 0):
-                n = -n
-            tangent = side - (side @ n) * n
-            if np.linalg.norm(tangent) < 1e-9:
-                tangent = np.cross(n, [0.0, 0.0, 1.0]) if abs(n[2]) < 0.9 else np.cross(n, [1.0, 0.0, 0.0])
-            tangent /= np.linalg.norm(tangent)
-            t = math.radians(planar_tilt_deg)
-            return math.cos(t) * n + math.sin(t) * tangent
+    if n is not None:
+        if n[2] < 0 or (abs(n[2]) < 1e-9 and n @ side < 0):
+            n = -n
+        tangent = side - (side @ n) * n
+        if np.linalg.norm(tangent) < 1e-9:
+            tangent = np.cross(n, [0.0, 0.0, 1.0]) if abs(n[2]) < 0.9 else np.cross(n, [1.0, 0.0, 0.0])
+        tangent /= np.linalg.norm(tangent)
+        t = math.radians(planar_tilt_deg)
+        return math.cos(t) * n + math.sin(t) * tangent
     e = math.radians(elevation_deg)
     d = math.cos(e) * side + np.array([0.0, 0.0, math.sin(e)])
     return d / np.linalg.norm(d)

@@ -157,6 +157,34 @@ def _stiffness_series(traj: Trajectory) -> tuple[np.ndarray | None, str]:
     return K, ""
 
 
+PLANAR_TILT_DEG = 8.0
+"""A planar arm is seen along its plane's normal tilted by this much (exactly along it, the
+orbit camera's up direction would be degenerate)."""
+
+
+def _planar_normal(robot: RobotModel, q: np.ndarray) -> np.ndarray | None:
+    """The normal of a planar arm's plane (world), or None for a spatial robot.
+
+    Planar: every joint rotates about the same world axis (the angular rows of the tool
+    Jacobian are parallel and non-zero), e.g. the 2-link arms of Li & Ge and the ILC example.
+    """
+    import pinocchio as pin
+
+    if robot.nv < 1:
+        return None
+    model, data = robot.model, robot.create_data()
+    J = pin.computeFrameJacobian(model, data, np.asarray(q, dtype=float), robot.frame_id(robot.tool_frame),
+                                 pin.ReferenceFrame.WORLD)
+    w = J[3:, :]
+    norms = np.linalg.norm(w, axis=0)
+    if np.any(norms < 1e-9):
+        return None  # a prismatic joint: not a planar revolute arm
+    axes = w / norms
+    if np.all(np.linalg.norm(np.cross(axes.T, axes[:, 0]), axis=1) < 1e-6):
+        return axes[:, 0]
+    return None
+
+
 def _tool_path_from_joints(robot: RobotModel, q: np.ndarray, frame: str) -> np.ndarray:
     import pinocchio as pin
 
@@ -315,6 +343,7 @@ def build_scene(robot: RobotModel, trajectories: dict[str, Trajectory], *, envir
             notes.append(why)
 
     # --- environment ---------------------------------------------------------------------------
+    plane_normal = _planar_normal(robot, q_first)  # a planar arm's plane, or None
     surface_pose = None
     if kind in ("plane", "moving_plane", "varying_plane"):   # stiffness patches drawn as one plane
         try:
@@ -340,8 +369,14 @@ def build_scene(robot: RobotModel, trajectories: dict[str, Trajectory], *, envir
         size = float(np.clip(3.0 * path_extent + 0.15, 0.2, 1.0))  # m, a patch around the path
         thickness = 0.005
         R = shapes.plane_rotation(normal)
-        vis[SURFACE_NODE].set_object(mg.Box([size, size, thickness]),
-                                      _color_material(mg, SURFACE_COLOR, opacity=0.55))
+        dims = [size, size, thickness]
+        if plane_normal is not None and abs(float(plane_normal @ normal)) < 1e-6:
+            # a planar arm against a wall across its plane: a band along the plane (seen edge-on
+            # from the camera, which looks along the arm's plane normal), not a wall filling the view
+            u = np.cross(plane_normal, normal)
+            R = np.column_stack([u / np.linalg.norm(u), plane_normal, normal])
+            dims = [size, float(np.clip(0.2 * size, 0.02, 0.05)), thickness]
+        vis[SURFACE_NODE].set_object(mg.Box(dims), _color_material(mg, SURFACE_COLOR, opacity=0.55))
         surface_pose = (R, center - 0.5 * thickness * normal, normal)
         vis[SURFACE_NODE].set_transform(shapes.transform(R, surface_pose[1]))
 
@@ -511,7 +546,11 @@ def build_scene(robot: RobotModel, trajectories: dict[str, Trajectory], *, envir
         shift *= room / np.linalg.norm(shift)
     focus = path_center + shift
     base = robot_points[0] if len(robot_points) else np.zeros(3)
-    direction = shapes.view_direction(motion_points, path_center - base)
+    if plane_normal is not None:  # a planar arm: seen along its plane's normal (a slight tilt for depth)
+        direction = shapes.view_direction(motion_points, path_center - base, plane_normal=plane_normal,
+                                          planar_tilt_deg=PLANAR_TILT_DEG)
+    else:
+        direction = shapes.view_direction(motion_points, path_center - base)
     target, cam = shapes.camera_pose(np.vstack([focus - view_radius, focus + view_radius]) / 1.0,
                                      direction=direction, margin=0.75)
     # three.js is y-up: meshcat's scene is rotated by −90° about x and its camera rig by +90°, so
