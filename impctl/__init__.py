@@ -5,8 +5,8 @@ Public API (``import impctl`` never imports meshcat; the viewer lives in ``impct
     from impctl import load_robot, RobotDynamics, load_scenario, run_scenario
 """
 
-__version__ = "0.1.0"
-
+from ._version import __version__
+from .build import build
 from .dynamics import RobotDynamics
 from .exceptions import (
     IdentificationError,
@@ -18,8 +18,9 @@ from .exceptions import (
     SimulationDiverged,
 )
 from .experiment import RunResult, run_scenario
+from .loading import load_scenario
 from .model import Payload, RobotModel, available_robots, load_robot
-from .scenario import Scenario, build, load_scenario
+from .schema import Scenario
 from .sim.plant import Plant
 from .sim.simulator import Simulator
 from .trajectory import Trajectory, load_trajectories, save_trajectories

@@ -1,4 +1,4 @@
-"""``impctl`` command line: run | validate | list | view | identify.
+"""``impctl`` command line: run | validate | schema | list | view | identify.
 
 Exit codes: 0 the run's status is ``ok`` (or ``stopped`` by Ctrl-C); 1 it ran and did not succeed
 (``degraded``, ``not_converged``, ``diverged``, ``failed``; see :mod:`impctl.outcome`); 2 it
@@ -62,7 +62,7 @@ class _Progress:
 
 def _cmd_run(args) -> int:
     from .experiment import run_scenario
-    from .scenario import is_identification_scenario, load_scenario
+    from .loading import is_identification_scenario, load_scenario
 
     if is_identification_scenario(args.scenario):
         # one rule for run / validate / identify: all accept an identification scenario
@@ -105,7 +105,8 @@ def _cmd_run(args) -> int:
 
 
 def _cmd_validate(args) -> int:
-    from .scenario import is_identification_scenario, load_scenario, resolve_scenario_path
+    from .build import check
+    from .loading import is_identification_scenario, load_scenario, resolve_scenario_path
 
     if is_identification_scenario(args.scenario):
         from .identification import check_identification_scenario
@@ -115,7 +116,22 @@ def _cmd_validate(args) -> int:
               "impctl run or impctl identify runs it)")
         return EXIT_OK
     scenario = load_scenario(args.scenario, args.set or [])
+    check(scenario)
     print(f"{args.scenario}: valid ({scenario.name})")
+    return EXIT_OK
+
+
+def _cmd_schema(args) -> int:
+    from .schema.export import json_schema_text
+
+    text = json_schema_text()
+    if args.out:
+        from .trajectory import atomic_write_text
+
+        atomic_write_text(Path(args.out), text)
+        print(f"schema: {args.out}")
+    else:
+        sys.stdout.write(text)
     return EXIT_OK
 
 
@@ -158,7 +174,7 @@ def _cmd_identify(args) -> int:
         raise ImpctlError(f"identification is not available: {exc}") from None
     source = Path(args.source)
     if not source.is_file():
-        from .scenario import resolve_scenario_path
+        from .loading import resolve_scenario_path
 
         source = resolve_scenario_path(args.source)
     out = Path(args.out) if args.out else Path("results") / f"identify_{source.stem}"
@@ -178,7 +194,7 @@ def _cmd_identify(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from . import __version__
+    from ._version import __version__
 
     parser = argparse.ArgumentParser(prog="impctl", description="Learning and adaptive impedance control toolkit")
     parser.add_argument("--version", action="version", version=f"impctl {__version__}")
@@ -204,6 +220,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("scenario", help=scenario_help)
     p.add_argument("--set", action="append", metavar="KEY=VALUE", help=set_help)
     p.set_defaults(func=_cmd_validate)
+    p = sub.add_parser("schema", help="print the JSON Schema of scenario files (for editors)",
+                       description="Print the JSON Schema (draft 2020-12) of run and identification "
+                       "scenarios, for an editor's YAML language server (see README) or other tools.")
+    p.add_argument("--out", metavar="FILE", help="write the schema to FILE instead of stdout")
+    p.set_defaults(func=_cmd_schema)
     p = sub.add_parser("list", help="bundled robots, scenarios, controllers and learners",
                        description="List the bundled robots, scenarios, controllers and learners.")
     p.add_argument("--scenarios", action="store_true",

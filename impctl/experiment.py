@@ -18,11 +18,12 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__
 from . import metrics as M
 from .learning.runner import run_trials
 from .outcome import FailureLimits, assess_trial, pick_best_trial, saturation_fraction
-from .scenario import Experiment, Scenario, make_stop_rule, take_prebuilt
+from ._version import __version__
+from .build import Experiment, build, make_stop_rule
+from .schema import Scenario
 from .trajectory import Trajectory, _json_default, atomic_write_text, save_trajectories
 from .units import units_of
 
@@ -100,7 +101,7 @@ def _env_scale(exp: Experiment, trial_rng: np.random.Generator) -> float:
 def _summary(scenario: Scenario, status: str, metrics: dict, trials: list, extra: dict | None = None) -> dict:
     out = {
         "status": status,
-        "scenario": scenario.resolved,
+        "scenario": scenario.to_dict(),
         "metrics": metrics,
         "trials": trials,
         "impctl_version": __version__,
@@ -143,14 +144,16 @@ def run_scenario(
     plots: bool | None = None,
     progress: Callable[[int, int, dict], None] | None = None,
     should_stop: Callable[[], bool] = lambda: False,
+    experiment: Experiment | None = None,
 ) -> RunResult:
-    """Build and run ``scenario``; write results to ``out_dir`` when given."""
-    exp = take_prebuilt(scenario)
-    outputs = scenario.resolved["outputs"]
-    viewer = outputs["viewer"] if viewer is None else viewer
-    plots = outputs["plots"] if plots is None else plots
-    task = scenario.resolved["task"]
-    duration = scenario.resolved["simulation"]["duration_s"]
+    """Build (unless ``experiment``, built from ``scenario``, is given) and run ``scenario``;
+    write results to ``out_dir`` when given."""
+    exp = experiment if experiment is not None else build(scenario)
+    outputs = scenario.outputs
+    viewer = outputs.viewer if viewer is None else viewer
+    plots = outputs.plots if plots is None else plots
+    task = scenario.task.model_dump()
+    duration = scenario.simulation.duration_s
     meta = {"scenario": scenario.name, "seed": scenario.seed, "robot": exp.robot.name}
     limits = FailureLimits.from_task(task)
     torque_limit = exp.simulator.plant.torque_limit
@@ -200,7 +203,8 @@ def run_scenario(
             progress(1, 1, metrics)
     else:
         stop = make_stop_rule(scenario)
-        keep_all = scenario.resolved["learner"]["keep_trials"] == "all"
+        assert scenario.learner is not None
+        keep_all = scenario.learner.keep_trials == "all"
         finished: list = []
 
         def on_trial(record):
@@ -251,7 +255,7 @@ def run_scenario(
         result.summary = _summary(scenario, lr.status, metrics, lr.trials, extra)
     if out_dir is not None:
         result.files.append(write_summary(out_dir, result.summary))
-        if outputs["trajectory"]:
+        if outputs.trajectory:
             path = out_dir / "trajectory.npz"
             single = result.trajectories.get("")
             save_trajectories(path, single if single is not None else result.trajectories)
@@ -273,7 +277,7 @@ def _viewer(out_dir: Path, exp: Experiment, result: RunResult) -> list[Path]:
     from .viewing import environment_for_viewer, trial_labels, viewer_trials
     from .viz.viewer import write_viewer_html  # meshcat: imported only when a page is written
 
-    resolved = exp.scenario.resolved
+    resolved = exp.scenario.to_dict()
     shown = viewer_trials(result.summary, result.trajectories)  # first, best, last
     path = write_viewer_html(
         out_dir / "viewer.html",

@@ -379,7 +379,7 @@ def test_identify_from_scenario_writes_outputs(tmp_path):
     path.write_text(yaml.safe_dump(scenario))
     from impctl.exceptions import ScenarioError
 
-    with pytest.raises(ScenarioError, match="unknown key.*metod"):
+    with pytest.raises(ScenarioError, match=r"identification\.model\.metod: unknown key; accepted keys here: armature, "):
         identify_from_source(path, out)
 
 

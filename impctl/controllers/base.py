@@ -16,10 +16,11 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
-from typing import ClassVar, NamedTuple
+from typing import Any, ClassVar, NamedTuple
 
 import numpy as np
 
+from ..kinematics import KinematicsOnlyModel
 from ..model import RobotModel
 
 
@@ -38,9 +39,10 @@ class ControllerContext:
     reference: the task's reference (``impctl.references.Reference``), sampled by the simulator.
     duration_s: trial length (s). n_steps: control steps per trial.
     nq, nv: sizes (known even when no model is granted). q0: the initial configuration (rad).
-    kinematics: the robot's kinematic model, granted to every controller, also model-free
-    ones (link lengths and joint axes are known to any controller that computes a tool
-    pose). Only its kinematics may be used: model-free methods must not read its inertias.
+    kinematics: the robot's kinematics, granted to every controller, also model-free ones
+    (link lengths and joint axes are known to any controller that computes a tool pose): a
+    :class:`~impctl.kinematics.KinematicsOnlyModel`, which refuses inertias and dynamics (a
+    RobotModel given here is wrapped into one).
     rng: a generator seeded from the scenario for the controller's own random draws
     (network initialisation, exploration).
     """
@@ -55,8 +57,13 @@ class ControllerContext:
     nq: int
     nv: int
     q0: np.ndarray
-    kinematics: RobotModel | None = None
+    kinematics: KinematicsOnlyModel | None = None
     rng: np.random.Generator | None = None
+
+    def __post_init__(self) -> None:
+        if isinstance(self.kinematics, RobotModel):
+            # grants by construction: the kinematics never carry the inertias
+            object.__setattr__(self, "kinematics", KinematicsOnlyModel(self.kinematics))
 
 
 class Controller(ABC):
@@ -67,6 +74,15 @@ class Controller(ABC):
 
     def __init__(self, context: ControllerContext):
         self.context = context
+
+    @classmethod
+    def check_params(cls, context: ControllerContext, **params: Any) -> None:
+        """Check ``params`` for ``context`` without running the controller (``impctl validate``).
+
+        The default builds the controller and drops it; a controller whose constructor is
+        expensive (learning from demonstrations) overrides this with its cheap checks.
+        """
+        cls(context, **params)
 
     def reset(self) -> None:
         """Called before every trial (internal filters, integrators, counters)."""

@@ -77,6 +77,20 @@ def build_demonstrations(spec: dict | None, rng: np.random.Generator) -> list[de
     ``{kind: doll_box, <doll_box_teacher kwargs>}``, ``{kind: placement, <placement_teacher kwargs>}``
     or ``{kind: file, path: str | [str, ...], filter_cutoff_hz: float | null}``.
     """
+    kind, spec = check_demonstration_spec(spec)
+    if kind == "file":
+        paths = spec.pop("path")
+        paths = [paths] if isinstance(paths, str) else list(paths)
+        out = []
+        for p in paths:
+            out.extend(demo_mod.load_demonstrations(p, **spec))
+        return out
+    result = _DEMO_KINDS[kind](rng, **spec)
+    return result if isinstance(result, list) else [result]
+
+
+def check_demonstration_spec(spec: dict | None) -> tuple[str, dict]:
+    """(kind, keyword arguments) of a ``demonstration`` parameter; ScenarioError on unknown keys."""
     spec = dict(spec or {"kind": "doll_box"})
     kind = spec.pop("kind", None)
     if kind not in _DEMO_KINDS:
@@ -87,18 +101,30 @@ def build_demonstrations(spec: dict | None, rng: np.random.Generator) -> list[de
     if unknown:
         raise ScenarioError(f"unknown key(s) {unknown} for kind {kind!r}; valid keys: {['kind', *valid]}",
                             key_path="controller.params.demonstration")
-    if kind == "file":
-        if "path" not in spec:
-            raise ScenarioError("kind 'file' needs path: a .csv/.npz file or a list of them",
-                                key_path="controller.params.demonstration.path")
-        paths = spec.pop("path")
-        paths = [paths] if isinstance(paths, str) else list(paths)
-        out = []
-        for p in paths:
-            out.extend(demo_mod.load_demonstrations(p, **spec))
-        return out
-    result = _DEMO_KINDS[kind](rng, **spec)
-    return result if isinstance(result, list) else [result]
+    if kind == "file" and "path" not in spec:
+        raise ScenarioError("kind 'file' needs path: a .csv/.npz file or a list of them",
+                            key_path="controller.params.demonstration.path")
+    return kind, spec
+
+
+def _check_options(context: ControllerContext, stabilization: str, on_unstable: str, inertia_term: str,
+                   start: str, nullspace_damping_nms: float) -> None:
+    """The options of :class:`DuanUnified` (cheap: no learning)."""
+    if context.model is None:
+        raise InvalidGains("duan_unified needs a granted model (gravity and the Jacobian of eq. (29))")
+    if stabilization not in STABILIZATIONS:
+        raise InvalidGains(f"controller.params.stabilization: expected one of {list(STABILIZATIONS)}, "
+                           f"got {stabilization!r}")
+    if on_unstable not in ON_UNSTABLE:
+        raise InvalidGains(f"controller.params.on_unstable: expected one of {list(ON_UNSTABLE)}, "
+                           f"got {on_unstable!r}")
+    if inertia_term not in ("feedforward", "none"):
+        raise InvalidGains(f"controller.params.inertia_term: expected 'feedforward' or 'none', "
+                           f"got {inertia_term!r}")
+    if start not in ("current", "demonstration"):
+        raise InvalidGains(f"controller.params.start: expected 'current' or 'demonstration', got {start!r}")
+    if nullspace_damping_nms < 0:
+        raise InvalidGains(f"controller.params.nullspace_damping_nms must be >= 0, got {nullspace_damping_nms}")
 
 
 class DuanUnified(Controller):
@@ -130,21 +156,7 @@ class DuanUnified(Controller):
                  impedance_demo: int = 0, inertia_term: str = "feedforward",
                  nullspace_damping_nms: float = 2.0, start: str = "current"):
         super().__init__(context)
-        if context.model is None:
-            raise InvalidGains("duan_unified needs a granted model (gravity and the Jacobian of eq. (29))")
-        if stabilization not in STABILIZATIONS:
-            raise InvalidGains(f"controller.params.stabilization: expected one of {list(STABILIZATIONS)}, "
-                               f"got {stabilization!r}")
-        if on_unstable not in ON_UNSTABLE:
-            raise InvalidGains(f"controller.params.on_unstable: expected one of {list(ON_UNSTABLE)}, "
-                               f"got {on_unstable!r}")
-        if inertia_term not in ("feedforward", "none"):
-            raise InvalidGains(f"controller.params.inertia_term: expected 'feedforward' or 'none', "
-                               f"got {inertia_term!r}")
-        if start not in ("current", "demonstration"):
-            raise InvalidGains(f"controller.params.start: expected 'current' or 'demonstration', got {start!r}")
-        if nullspace_damping_nms < 0:
-            raise InvalidGains(f"controller.params.nullspace_damping_nms must be >= 0, got {nullspace_damping_nms}")
+        _check_options(context, stabilization, on_unstable, inertia_term, start, nullspace_damping_nms)
         # randomness: the explicit seed if given, else the scenario's seeded generator
         ctx_rng = getattr(context, "rng", None)
         if seed is None and ctx_rng is None:
@@ -190,6 +202,17 @@ class DuanUnified(Controller):
         ad[:-1] = np.diff(vd, axis=0) / self.dt            # ẍ_d = ḟ(x_d) along the path
         self.desired_position, self.desired_velocity, self.desired_acceleration = xd, vd, ad
         self._info: dict = {}
+
+    @classmethod
+    def check_params(cls, context: ControllerContext, **params) -> None:
+        """The options and the demonstration's keys, without generating demonstrations or learning
+        (the stability check of the learned profile runs when the controller is built)."""
+        bound = inspect.signature(cls.__init__).bind(None, context, **params)
+        bound.apply_defaults()
+        a = bound.arguments
+        _check_options(context, a["stabilization"], a["on_unstable"], a["inertia_term"], a["start"],
+                       a["nullspace_damping_nms"])
+        check_demonstration_spec(a["demonstration"])
 
     def _index(self, t: float) -> int:
         return min(max(int(round(t / self.dt)), 0), len(self.desired_position) - 1)

@@ -74,7 +74,7 @@ import pinocchio as pin
 
 from ..approximators.rbf import GaussianRBF
 from ..exceptions import ImpctlError, InvalidGains
-from ..model import RobotModel
+from ..kinematics import KinematicsOnlyModel
 from .base import Command, Controller, ControllerContext
 from .gains import gain_matrix
 
@@ -115,7 +115,7 @@ def impedance_factors(md, cd, gd, root: str = "small") -> tuple[np.ndarray, np.n
     return lam, gam
 
 
-def _kinematics(context: ControllerContext) -> RobotModel:
+def _kinematics(context: ControllerContext) -> KinematicsOnlyModel:
     """The robot's KINEMATICS, granted to every controller (``ControllerContext.kinematics``).
 
     Only forward kinematics and Jacobians are ever evaluated on it; its inertias are never
@@ -172,8 +172,8 @@ class _LiGeBase(Controller):
         robot = _kinematics(context)
         if robot.nv != n:
             raise ImpctlError(f"kinematics model has nv = {robot.nv}, the context says {n}")
-        self.kin_model = robot.model
-        self.kin_data = robot.model.createData()
+        self.kin_model = robot.kinematic_model
+        self.kin_data = robot.create_data()
         self.fid = robot.frame_id(context.tool_frame)
 
         ref = context.reference

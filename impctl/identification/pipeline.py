@@ -16,129 +16,49 @@ import time
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 from ..exceptions import IdentificationError, ImpctlError, LogFormatError, ScenarioError
-from ..friction import friction_from_config
 from ..model import RobotModel, load_robot
 from ..trajectory import atomic_write_text
 from .data import IdentificationData, from_trajectory, load_log, save_log, simulate_inverse_dynamics
 from .excitation import check_excitation, fourier_excitation, roveda_excitation
-from .least_squares import FRICTION_CHOICES, METHODS, identify
+from .least_squares import identify
 from .model_file import write_model_file
 from .nominal import nominal_model
 from .regressor import RegressorLayout
 from .report import plot_torques, validation_metrics, write_parameters, write_report
 
-__all__ = ["identify_from_source", "check_identification_scenario", "IDENTIFICATION_KEYS", "DEFAULTS"]
+__all__ = ["identify_from_source", "check_identification_scenario", "DEFAULTS"]
 
-_TOP_KEYS = ("name", "description", "seed", "robot", "plant", "simulation", "identification", "outputs")
-_ROBOT_KEYS = ("name", "urdf", "tool_frame", "gravity_mps2", "armature_kgm2", "q0", "v0")  # as scenario.py
-_PLANT_KEYS = ("perturbation", "payload", "friction", "torque_limits", "sensors")
-_PERTURBATION_KEYS = ("mass_scale", "mass_offset_kg", "com_offset_m", "inertia_scale")
-_SIM_KEYS = ("duration_s", "physics_dt_s", "control_dt_s", "integrator")
-_OUTPUT_KEYS = ("plots", "viewer")
-
-IDENTIFICATION_KEYS = {
-    "nominal": None,
-    "training": ("reference", "duration_s", "log"),
-    "validation": ("reference", "duration_s", "log"),
-    "data": ("source", "sample_rate_hz", "derivatives", "filter_cutoff_hz", "filter_order", "tracking"),
-    "measurement": (
-        "torque_noise_nm",
-        "current_noise_a",
-        "k_t_nmpa",
-        "position_noise_rad",
-        "velocity_noise_radps",
-    ),
-    "model": (
-        "friction",
-        "friction_offset",
-        "armature",
-        "smoothing_velocity",
-        "method",
-        "compare",
-        "regularization",
-    ),
-}
-"""Accepted keys of the scenario's ``identification:`` section (``nominal`` is a string)."""
-
-DEFAULTS = {
-    "nominal": "urdf",
-    "data": {
-        "source": "closed_loop",
-        "sample_rate_hz": 125.0,
-        "derivatives": "filter",
-        "filter_cutoff_hz": 10.0,
-        "filter_order": 4,
-        "tracking": {
-            "kp": [4000.0, 4000.0, 2000.0, 500.0, 500.0, 500.0],
-            "kd": [200.0, 200.0, 100.0, 20.0, 20.0, 20.0],
-        },
-    },
-    "measurement": {
-        "torque_noise_nm": 0.0,
-        "current_noise_a": 0.0,
-        "k_t_nmpa": None,
-        "position_noise_rad": 0.0,
-        "velocity_noise_radps": 0.0,
-    },
-    "model": {
-        "friction": "viscous_coulomb",
-        "friction_offset": False,
-        "armature": False,
-        "smoothing_velocity": 0.01,
-        "method": "wls",
-        "compare": [],
-        "regularization": 1e-6,
-    },
-}
-_REFERENCE_KEYS = {
-    "sum_of_cosines": ("kind", "table", "q0", "phase"),
-    "fourier": (
-        "kind",
-        "n_harmonics",
-        "period_s",
-        "q_start",
-        "optimize",
-        "max_excursion_rad",
-        "velocity_fraction",
-        "n_candidates",
-        "max_iterations",
-    ),
-}
 _LOG_SPLIT = 0.7  # a single log: the first 70 % trains, the rest validates
 
 
-# --------------------------------------------------------------------------------------------------
-# small validation helpers
+def _defaults() -> dict:
+    """Defaults of the ``identification`` sections, from the one schema (:mod:`impctl.schema.identification`)."""
+    from ..schema.identification import Data, IdentifiedModel, Measurement
+
+    return {
+        "nominal": "urdf",
+        "data": Data().model_dump(),
+        "measurement": Measurement().model_dump(),
+        "model": IdentifiedModel().model_dump(),
+    }
 
 
-def _err(file: str, key: str, msg: str) -> ScenarioError:
+DEFAULTS = _defaults()
+"""Defaults of the scenario's ``identification:`` sections (declared in :mod:`impctl.schema.identification`)."""
+
+
+def _err(file: str | None, key: str, msg: str) -> ScenarioError:
     return ScenarioError(msg, file=file, key_path=key)
 
 
-def _mapping(value, file: str, key: str, allowed) -> dict:
-    if value is None:
-        return {}
-    if not isinstance(value, dict):
-        raise _err(file, key, f"expected a mapping, got {type(value).__name__} {value!r}")
-    unknown = [k for k in value if k not in allowed]
-    if unknown:
-        raise _err(file, key, f"unknown key(s) {', '.join(map(str, unknown))}; valid keys: {', '.join(allowed)}")
-    return dict(value)
-
-
-def _merged(section: dict, defaults: dict) -> dict:
-    return {**defaults, **section}
-
-
-def _q_value(value, robot: RobotModel, file: str, key: str) -> np.ndarray:
+def _q_value(value, robot: RobotModel, file: str | None, key: str) -> np.ndarray:
     if value in (None, "home"):
         return np.array(robot.q_home)
-    arr = np.asarray(value, dtype=float) if isinstance(value, (list, tuple)) else None
-    if arr is None or arr.shape != (robot.nq,):
-        raise _err(file, key, f"expected 'home' or a list of {robot.nq} joint positions [rad], got {value!r}")
+    arr = np.asarray(value, dtype=float)
+    if arr.shape != (robot.nq,):
+        raise _err(file, key, f"expected 'home' or a list of {robot.nq} joint positions [rad], got {list(value)!r}")
     return arr
 
 
@@ -147,32 +67,28 @@ def _q_value(value, robot: RobotModel, file: str, key: str) -> np.ndarray:
 
 
 def _reference(spec, robot, rng, file, key, default_q0="home"):
-    # first against every kind's keys (a clear "unknown key"), then against the chosen kind's
-    spec = _mapping(spec, file, key, tuple(dict.fromkeys(k for keys in _REFERENCE_KEYS.values() for k in keys)))
-    kind = spec.get("kind", "sum_of_cosines")
-    if kind not in _REFERENCE_KEYS:
-        raise _err(file, f"{key}.kind", f"expected one of {', '.join(_REFERENCE_KEYS)}, got {kind!r}")
-    _mapping(spec, file, key, _REFERENCE_KEYS[kind])
-    if kind == "sum_of_cosines":
-        table = str(spec.get("table", "III"))
-        if table not in ("III", "V"):
-            raise _err(file, f"{key}.table", f"expected 'III' or 'V' (Roveda Tables III / V), got {table!r}")
-        q0 = _q_value(spec.get("q0", default_q0), robot, file, f"{key}.q0")
-        phase = spec.get("phase", 0.0)
+    """The excitation of one phase (``spec``: a validated excitation section of the schema)."""
+    if spec.kind == "sum_of_cosines":
+        q0 = _q_value(spec.q0 if spec.q0 is not None else default_q0, robot, file, f"{key}.q0")
+        phase = spec.phase
         if phase == "random":
             phase = rng.uniform(0.0, 2.0 * math.pi, robot.nv)
+        elif isinstance(phase, tuple):
+            if len(phase) != robot.nv:
+                raise _err(file, f"{key}.phase", f"expected one phase or {robot.nv} values (rad), got {len(phase)}")
+            phase = list(phase)
         try:
-            return roveda_excitation(table, q0, phase), {
-                "kind": kind,
-                "table": table,
+            return roveda_excitation(spec.table, q0, phase), {
+                "kind": spec.kind,
+                "table": spec.table,
                 "q0": q0.tolist(),
                 "phase": np.broadcast_to(phase, (robot.nv,)).tolist(),
             }
         except ImpctlError as exc:
             raise _err(file, key, str(exc)) from None
-    q_start = _q_value(spec.get("q_start", default_q0), robot, file, f"{key}.q_start")
+    q_start = _q_value(spec.q_start if spec.q_start is not None else default_q0, robot, file, f"{key}.q_start")
     kw = {
-        k: spec[k]
+        k: (list(v) if isinstance(v, tuple) else v)
         for k in (
             "n_harmonics",
             "period_s",
@@ -181,9 +97,12 @@ def _reference(spec, robot, rng, file, key, default_q0="home"):
             "n_candidates",
             "max_iterations",
         )
-        if k in spec
+        if (v := getattr(spec, k)) is not None
     }
-    ref, rep = fourier_excitation(robot, rng, q_start=q_start, optimize=bool(spec.get("optimize", True)), **kw)
+    try:
+        ref, rep = fourier_excitation(robot, rng, q_start=q_start, optimize=spec.optimize, **kw)
+    except ImpctlError as exc:
+        raise _err(file, key, str(exc)) from None
     return ref, {
         "kind": "fourier",
         **ref.to_dict(),
@@ -256,52 +175,6 @@ def _closed_loop(
     return traj, {"max_tracking_error_rad": err.tolist(), "saturated_fraction": sat}
 
 
-def _build_plant(plant_cfg: dict, robot: RobotModel, file: str):
-    from ..model import Payload
-
-    pert = _mapping(plant_cfg.get("perturbation"), file, "plant.perturbation", _PERTURBATION_KEYS)
-    try:
-        true = robot.perturbed(**pert) if pert else robot
-        payload = plant_cfg.get("payload")
-        if payload is not None:
-            p = _mapping(payload, file, "plant.payload", ("frame", "mass_kg", "com_m", "inertia_kgm2"))
-            true = true.with_payload(
-                Payload(
-                    p["frame"],
-                    float(p["mass_kg"]),
-                    tuple(p.get("com_m", (0, 0, 0))),
-                    tuple(map(tuple, p.get("inertia_kgm2", np.zeros((3, 3))))),
-                )
-            )
-        fr_cfg = plant_cfg.get("friction")
-        friction = None
-        if fr_cfg is not None:
-            if not isinstance(fr_cfg, dict) or "kind" not in fr_cfg:
-                raise _err(file, "plant.friction", f"expected a mapping with 'kind', got {fr_cfg!r}")
-            friction = friction_from_config(fr_cfg["kind"], robot.nv, {k: v for k, v in fr_cfg.items() if k != "kind"})
-    except ScenarioError:
-        raise
-    except ImpctlError as exc:
-        raise _err(file, "plant", str(exc)) from None
-    lim = plant_cfg.get("torque_limits", "urdf")
-    if lim == "urdf":
-        torque_limit = robot.effort_limit
-    elif lim in ("none", None):
-        torque_limit = None
-    else:
-        torque_limit = np.asarray(lim, dtype=float)
-        if torque_limit.shape != (robot.nv,):
-            raise _err(file, "plant.torque_limits", f"expected 'urdf', 'none' or {robot.nv} values, got {lim!r}")
-    sensors = plant_cfg.get("sensors") or {}
-    if not isinstance(sensors, dict):
-        raise _err(file, "plant.sensors", f"expected a mapping, got {sensors!r}")
-    noise = (
-        float(sensors.get("joint_position_noise_rad", 0.0)),
-        float(sensors.get("joint_velocity_noise_radps", 0.0)),
-    )
-    return true, friction, torque_limit, noise
-
-
 # --------------------------------------------------------------------------------------------------
 # the entry point
 
@@ -328,7 +201,7 @@ def identify_from_source(source: Path, out_dir: Path, *, seed: int | None = None
     each phase (data generation, fit, validation, report), e.g. by the CLI to print them.
 
     ``source``: a scenario (``.yaml``/``.yml``, with an ``identification:`` section; see
-    :data:`IDENTIFICATION_KEYS` and docs/identification.md) or a log (``.csv``/``.npz``, see
+    :mod:`impctl.schema.identification` and docs/identification.md) or a log (``.csv``/``.npz``, see
     :mod:`impctl.identification.data`; it must name its robot, the first 70 % of its samples
     train and the rest validate). ``seed`` overrides the scenario's ``seed`` (the log path uses
     no randomness).
@@ -406,110 +279,58 @@ def _from_log(source: Path, out_dir: Path, progress) -> dict:
 
 def _from_scenario(source: Path, out_dir: Path | None, seed_override: int | None, *, overrides=(),
                    progress=_quiet, check_only: bool = False) -> dict:
-    from ..scenario import apply_override
+    # the one scenario schema (impctl.schema) and the run scenarios' robot and plant building
+    from ..build import _Where, plant_parts, robot_model
+    from ..loading import load_identification_scenario
 
-    file = str(source)
-    try:
-        doc = yaml.safe_load(source.read_text())
-    except OSError as exc:
-        raise ScenarioError(f"cannot read the scenario: {exc}", file=file) from None
-    except yaml.YAMLError as exc:
-        raise ScenarioError(f"not valid YAML: {exc}", file=file) from None
-    if isinstance(doc, dict):
-        for assignment in overrides:
-            apply_override(doc, assignment, file)
-    doc = _mapping(doc, file, "(top level)", _TOP_KEYS)
-    if "identification" not in doc:
-        raise _err(file, "identification", "an identification scenario needs an 'identification:' section")
-    seed = seed_override if seed_override is not None else doc.get("seed", 0)
-    if not isinstance(seed, int) or isinstance(seed, bool):
-        raise _err(file, "seed", f"expected an integer, got {seed!r}")
-    rcfg = _mapping(doc.get("robot"), file, "robot", _ROBOT_KEYS)
-    if ("name" in rcfg) == ("urdf" in rcfg):
-        raise _err(file, "robot", "give exactly one of robot.name (a known robot) or robot.urdf (a file path)")
-    try:
-        if "urdf" in rcfg:
-            urdf = Path(rcfg["urdf"])
-            urdf = urdf if urdf.is_absolute() else (source.parent / urdf).resolve()
-            robot = load_robot(str(urdf), tool_frame=rcfg.get("tool_frame"), gravity_mps2=rcfg.get("gravity_mps2"))
-        else:
-            robot = load_robot(rcfg["name"], tool_frame=rcfg.get("tool_frame"), gravity_mps2=rcfg.get("gravity_mps2"))
-        if rcfg.get("armature_kgm2") is not None:
-            # reflected rotor inertia: part of the robot (as in scenario.py), so the nominal model,
-            # the tracking controller and the plant share it; the identification estimates it anyway
-            robot = robot.with_armature(rcfg["armature_kgm2"])
-    except ImpctlError as exc:
-        raise _err(file, "robot", str(exc)) from None
-    plant_cfg = _mapping(doc.get("plant"), file, "plant", _PLANT_KEYS)
-    sim_cfg = _mapping(doc.get("simulation"), file, "simulation", _SIM_KEYS)
-    outputs = _mapping(doc.get("outputs"), file, "outputs", _OUTPUT_KEYS)
-    idc = _mapping(doc["identification"], file, "identification", tuple(IDENTIFICATION_KEYS))
-    sections = {}
-    for name, keys in IDENTIFICATION_KEYS.items():
-        if keys is None:
-            continue
-        sections[name] = _mapping(idc.get(name), file, f"identification.{name}", keys)
-    nominal_kind = idc.get("nominal", DEFAULTS["nominal"])
+    sc = load_identification_scenario(source, overrides, seed=seed_override)
+    file = sc.source
+    seed = sc.seed
+    where = _Where(file)
+    robot = robot_model(where, sc.robot)
+    idc = sc.identification
+    nominal_kind = idc.nominal
     try:
         nominal = nominal_model(robot, nominal_kind)
     except ImpctlError as exc:
         raise _err(file, "identification.nominal", str(exc)) from None
-    dcfg = _merged(sections["data"], DEFAULTS["data"])
-    mcfg = _merged(sections["measurement"], DEFAULTS["measurement"])
-    model_cfg = _merged(sections["model"], DEFAULTS["model"])
-    if model_cfg["method"] not in METHODS:
-        raise _err(
-            file,
-            "identification.model.method",
-            f"expected one of {', '.join(METHODS)}, got {model_cfg['method']!r}",
-        )
-    if model_cfg["friction"] not in FRICTION_CHOICES:
-        raise _err(
-            file,
-            "identification.model.friction",
-            f"expected one of {', '.join(FRICTION_CHOICES)}, got {model_cfg['friction']!r}",
-        )
-    compare = model_cfg["compare"] or []
-    if not isinstance(compare, list) or any(c not in METHODS for c in compare):
-        raise _err(
-            file,
-            "identification.model.compare",
-            f"expected a list of methods from {', '.join(METHODS)}, got {compare!r}",
-        )
-    if dcfg["source"] not in ("closed_loop", "inverse_dynamics"):
-        raise _err(
-            file,
-            "identification.data.source",
-            f"expected closed_loop or inverse_dynamics, got {dcfg['source']!r}",
-        )
-    tracking = _mapping(dcfg["tracking"], file, "identification.data.tracking", ("kp", "kd"))
+    dcfg = idc.data.model_dump()
+    mcfg = idc.measurement.model_dump()
+    model_cfg = idc.model.model_dump()
+    tracking = dcfg["tracking"]
+    for gain in ("kp", "kd"):
+        if len(tracking[gain]) != robot.nv:
+            raise _err(file, f"identification.data.tracking.{gain}",
+                       f"expected {robot.nv} values, got {len(tracking[gain])}")
+    sim_cfg = sc.simulation.model_dump()
+    outputs = sc.outputs.model_dump()
+    rcfg = {"q0": sc.robot.q0}
+    sections = {"training": idc.training, "validation": idc.validation}
 
     ss = np.random.SeedSequence(seed)
     rng_ref, rng_train, rng_val = (np.random.default_rng(s) for s in ss.spawn(3))
-    true, plant_friction, torque_limit, sensor_noise = _build_plant(plant_cfg, robot, file)
+    true, plant_friction, torque_limit = plant_parts(where, sc.plant, robot)
+    sensors = sc.plant.sensors
+    sensor_noise = (sensors.joint_position_noise_rad, sensors.joint_velocity_noise_radps)
 
     phases = {}
     excitation = {}
     closed_loop_info = {}
     for phase_name, rng_noise in (("training", rng_train), ("validation", rng_val)):
         pcfg = sections[phase_name]
-        if pcfg.get("log"):
-            log_path = Path(pcfg["log"])
-            if not log_path.is_absolute():
-                log_path = source.parent / log_path
+        if pcfg.log:
+            log_path = Path(pcfg.log)  # relative to the scenario file (resolved when loaded)
             phases[phase_name] = load_log(log_path, cutoff_hz=dcfg["filter_cutoff_hz"], order=int(dcfg["filter_order"]))
             excitation[phase_name] = {"log": str(log_path)}
             continue
-        if "reference" not in pcfg:
-            raise _err(file, f"identification.{phase_name}", "needs a 'reference' (or a 'log')")
-        duration = float(pcfg.get("duration_s", 60.0))
+        duration = pcfg.duration_s
         ref, ref_info = _reference(
-            pcfg["reference"],
+            pcfg.reference,
             robot,
             rng_ref,
             file,
             f"identification.{phase_name}.reference",
-            default_q0=rcfg.get("q0", "home"),
+            default_q0=rcfg["q0"],
         )
         if check_only:
             continue
@@ -564,7 +385,7 @@ def _from_scenario(source: Path, out_dir: Path | None, seed_override: int | None
                 source=f"closed loop, {phase_name}",
             )
     if check_only:
-        return {"name": doc.get("name", source.stem), "robot": robot.name}
+        return {"name": sc.name, "robot": robot.name}
     sigma = _noise_sigma(mcfg, robot.nv)
     extra_notes = []
     if sigma is not None and dcfg["source"] == "closed_loop" and dcfg["derivatives"] == "filter":

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -46,6 +47,11 @@ class Learner(ABC):
 
     def __init__(self, context: LearnerContext):
         self.context = context
+
+    @classmethod
+    def check_params(cls, context: LearnerContext, **params: Any) -> None:
+        """Check ``params`` without learning (``impctl validate``); the default builds and drops."""
+        cls(context, **params)
 
     @abstractmethod
     def prepare(self, controller, k: int) -> None:

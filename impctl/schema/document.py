@@ -1,0 +1,89 @@
+"""The two kinds of scenario documents: a run scenario and an identification scenario.
+
+Both are frozen pydantic models built from the sections of :mod:`impctl.schema.sections`: plain
+values that round-trip through JSON and YAML (``Scenario.from_dict(s.to_dict()) == s``). They
+hold no built objects; :func:`impctl.build.build` makes those.
+
+``source`` (the file a scenario was read from, for error messages) is provenance, not content:
+it is not serialised and not compared.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from pydantic import PrivateAttr
+
+from .identification import Identification
+from .sections import Controller, Environment, Free, Learner, Outputs, Plant, Rates, Reference, Robot, Simulation, Task
+from .types import FrozenDict, NonNegInt, Section, Str
+
+
+class _Document(Section):
+    NULL_IS_EMPTY = False
+    _source: str | None = PrivateAttr(default=None)
+
+    name: Str
+    description: Str = ""
+    seed: NonNegInt = 0
+    robot: Robot
+    plant: Plant = Plant()
+    outputs: Outputs = Outputs()
+
+    @property
+    def source(self) -> str | None:
+        """The file this scenario was loaded from (None when built in code)."""
+        return self._source
+
+    def with_source(self, source: str | None) -> Any:
+        out = self.model_copy()
+        out._source = source
+        return out
+
+    def to_dict(self) -> dict:
+        """Plain JSON-compatible data with every default filled in (what summary.json records)."""
+        return self.model_dump(mode="json")
+
+    @classmethod
+    def from_dict(cls, data: dict, *, source: str | None = None) -> Any:
+        """Validate ``data`` (raises :class:`~impctl.exceptions.ScenarioError` naming ``source``)."""
+        from .errors import validate_document
+
+        return validate_document(cls, data, source)
+
+    def __eq__(self, other: object) -> bool:
+        return type(self) is type(other) and self.__dict__ == other.__dict__
+
+    def __hash__(self) -> int:
+        return hash((type(self), tuple(self.__dict__.items())))
+
+
+class Scenario(_Document):
+    """A run scenario (``impctl run``): robot, plant, environment, reference, controller, learner, task."""
+
+    environment: Environment = Free()
+    reference: Reference
+    controller: Controller
+    learner: Learner | None = None
+    simulation: Simulation
+    task: Task = Task()
+
+    @property
+    def is_learning(self) -> bool:
+        return self.learner is not None
+
+    @property
+    def resolved(self) -> dict:
+        """Every key with its default filled in, as plain data (kept for the results' summary.json)."""
+        return self.to_dict()
+
+
+class IdentificationScenario(_Document):
+    """An identification scenario (``impctl identify``): the same robot and plant sections, the
+    simulation rates, and an ``identification`` section."""
+
+    simulation: Rates = Rates()
+    identification: Identification
+
+
+__all__ = ["FrozenDict", "IdentificationScenario", "Scenario"]

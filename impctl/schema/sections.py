@@ -1,0 +1,471 @@
+"""The sections of a scenario, declared once: the only place keys, defaults and limits are written.
+
+Checks here need nothing but the scenario text (types, ranges, exclusive keys, time-step
+ratios, registered names and parameter keys). Checks that need the robot (joint counts,
+frame names, masses staying positive, gains positive definite) run in
+:func:`impctl.build.check`.
+
+Extending: a new key is one field on its section; a new environment kind is one class added
+to :data:`EnvironmentKinds`; a new controller / learner / reference needs no edit here (their
+parameters are their constructor's keywords, see :mod:`impctl.schema.components`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Annotated, Any, Literal
+
+import numpy as np
+from pydantic import BeforeValidator, Field, WithJsonSchema, field_validator, model_validator
+
+from .. import registry
+from ..exceptions import ImpctlError
+from ..friction import FRICTION_KINDS
+from ..references import REFERENCE_KINDS
+from ..sim.integrators import INTEGRATORS
+from ..sim.simulator import check_timesteps
+from .components import REFERENCE_EXTRA_KEYS, check_component_params, reference_keywords
+from .types import (
+    Bool,
+    Float,
+    FrozenDict,
+    Matrix3,
+    NonNegFloat,
+    NonNegInt,
+    Params,
+    PositiveFloat,
+    PositiveInt,
+    ScalarOrVector,
+    Section,
+    Str,
+    Vector,
+    Vector3,
+    check_vector,
+    choice,
+    describe,
+    fail,
+    freeze,
+    vector,
+)
+
+
+# --- robot -----------------------------------------------------------------------------------------
+def _q0(value: Any) -> Any:
+    if value == "home":
+        return value
+    return check_vector(value)
+
+
+class Robot(Section):
+    """``name`` (a known robot) or ``urdf`` (a file, relative to the scenario file); SI units."""
+
+    name: Str | None = None
+    urdf: Str | None = None
+    tool_frame: Str | None = None
+    gravity_mps2: Vector3 = (0.0, 0.0, -9.81)
+    armature_kgm2: ScalarOrVector | None = None
+    q0: Annotated[
+        Literal["home"] | tuple[float, ...],
+        BeforeValidator(_q0),
+        WithJsonSchema({"anyOf": [{"const": "home"}, {"type": "array", "items": {"type": "number"}}]}),
+    ] = "home"
+    v0: Vector | None = None
+
+    @model_validator(mode="after")
+    def _one_source(self) -> Robot:
+        if (self.name is None) == (self.urdf is None):
+            raise fail("give exactly one of robot.name (a known robot) or robot.urdf (a file path)")
+        return self
+
+
+# --- plant -----------------------------------------------------------------------------------------
+def _com_offset(value: Any) -> Any:
+    if isinstance(value, (list, tuple)) and value and isinstance(value[0], (list, tuple)):
+        try:
+            return tuple(check_vector(row, 3) for row in value)
+        except Exception:
+            raise fail("expected a number, 3 values, or one row of 3 values per body") from None
+    if isinstance(value, (list, tuple)):
+        return check_vector(value, 3)
+    return check_vector(value, allow_scalar=True)
+
+
+class Perturbation(Section):
+    """Per-body changes of the inertial parameters: one number for every body or one per body."""
+
+    mass_scale: ScalarOrVector = 1.0
+    mass_offset_kg: ScalarOrVector = 0.0
+    com_offset_m: Annotated[
+        float | tuple[float, ...] | tuple[tuple[float, ...], ...],
+        BeforeValidator(_com_offset),
+        WithJsonSchema(
+            {
+                "anyOf": [
+                    {"type": "number"},
+                    {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3},
+                    {"type": "array", "items": {"type": "array", "items": {"type": "number"}}},
+                ]
+            }
+        ),
+    ] = 0.0
+    inertia_scale: ScalarOrVector = 1.0
+
+
+class Payload(Section):
+    NULL_IS_EMPTY = False
+    frame: Str
+    mass_kg: NonNegFloat
+    com_m: Vector3 = (0.0, 0.0, 0.0)
+    inertia_kgm2: Matrix3 = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+
+
+def _friction(value: Any) -> Any:
+    kinds = ", ".join(FRICTION_KINDS)
+    if not isinstance(value, Mapping) or "kind" not in value:
+        raise fail(f"expected a mapping with 'kind' ({kinds}) and its parameters")
+    if value["kind"] not in FRICTION_KINDS:
+        raise fail(f"got {value['kind']!r}; accepted: {kinds}", subpath=("kind",))
+    return freeze(value)
+
+
+Friction = Annotated[
+    FrozenDict,
+    BeforeValidator(_friction),
+    WithJsonSchema(
+        {"type": "object", "required": ["kind"], "properties": {"kind": {"enum": list(FRICTION_KINDS)}}}
+    ),
+]
+"""``{kind: none | viscous_coulomb | exponential, <parameters>}`` (see :mod:`impctl.friction`);
+parameter values are checked against the joint count in :func:`impctl.build.check`."""
+
+
+class Sensors(Section):
+    joint_position_noise_rad: NonNegFloat = 0.0
+    joint_velocity_noise_radps: NonNegFloat = 0.0
+    force_noise_n: NonNegFloat = 0.0
+    force_noise: choice(("gaussian", "uniform")) = "gaussian"  # type: ignore[valid-type]
+    force_cutoff_hz: PositiveFloat | None = None
+
+
+def _torque_limits(value: Any) -> Any:
+    if isinstance(value, str):
+        if value not in ("urdf", "none"):
+            raise fail(f"got {value!r}; accepted: urdf, none, or one limit per joint (N·m)")
+        return value
+    limits = check_vector(value)
+    if min(limits, default=1.0) <= 0:
+        raise fail("limits must be > 0 N·m")
+    return limits
+
+
+class Plant(Section):
+    """The simulated truth: the robot perturbed, a payload, friction, torque limits, sensors."""
+
+    perturbation: Perturbation = Perturbation()
+    payload: Payload | None = None
+    friction: Friction | None = None
+    torque_limits: Annotated[
+        Literal["urdf", "none"] | tuple[float, ...],
+        BeforeValidator(_torque_limits),
+        WithJsonSchema({"anyOf": [{"enum": ["urdf", "none"]}, {"type": "array", "items": {"type": "number"}}]}),
+    ] = "urdf"
+    sensors: Sensors = Sensors()
+
+
+# --- environment -----------------------------------------------------------------------------------
+class Free(Section):
+    kind: Literal["free"] = "free"
+
+
+class Pulse(Section):
+    NULL_IS_EMPTY = False
+    t_on_s: NonNegFloat
+    t_off_s: PositiveFloat
+    force_n: Vector3
+
+    @model_validator(mode="after")
+    def _order(self) -> Pulse:
+        if not self.t_off_s > self.t_on_s:
+            raise fail(f"must be after t_on_s ({self.t_on_s} s), got {self.t_off_s}", subpath=("t_off_s",))
+        return self
+
+
+class ForcePulses(Section):
+    """External force pulses on the tool (world axes, N), no contact surface."""
+
+    kind: Literal["force_pulses"] = "force_pulses"
+    pulses: tuple[Pulse, ...]
+
+    @field_validator("pulses", mode="before")
+    @classmethod
+    def _non_empty(cls, value: Any) -> Any:
+        if not isinstance(value, (list, tuple)) or not value:
+            raise fail(f"expected a list of pulses {{t_on_s, t_off_s, force_n}}, got {describe(value)}")
+        return value
+
+
+class _Surface(Section):
+    stiffness_npm: PositiveFloat
+    point_m: Vector3 | None = None
+    point_offset_m: Vector3 | None = None
+    normal: Vector3
+    per_trial_stiffness_scale: vector(2) = (1.0, 1.0)  # type: ignore[valid-type]
+
+    @model_validator(mode="after")
+    def _surface(self) -> _Surface:
+        if not np.linalg.norm(self.normal) > 0:
+            raise fail("must be a non-zero vector", subpath=("normal",))
+        if (self.point_m is None) == (self.point_offset_m is None):
+            raise fail("give exactly one of point_m (world, m) or point_offset_m (from the initial tool position, m)")
+        scale = self.per_trial_stiffness_scale
+        if not 0 < scale[0] <= scale[1]:
+            raise fail(
+                f"expected [low, high] with 0 < low <= high, got {list(scale)}", subpath=("per_trial_stiffness_scale",)
+            )
+        return self
+
+
+class Plane(_Surface):
+    """A unilateral spring-damper surface (pushes, never pulls)."""
+
+    kind: Literal["plane"] = "plane"
+    damping_nspm: NonNegFloat = 0.0
+
+
+class MovingPlane(_Surface):
+    """A mass on a spring-damper behind a stiff contact surface."""
+
+    kind: Literal["moving_plane"] = "moving_plane"
+    mass_kg: PositiveFloat
+    damping_nspm: NonNegFloat
+    contact_stiffness_npm: PositiveFloat = 1e5
+    contact_damping_nspm: NonNegFloat = 50.0
+
+
+ENVIRONMENT_KINDS: dict[str, type[Section]] = {
+    "free": Free,
+    "plane": Plane,
+    "moving_plane": MovingPlane,
+    "force_pulses": ForcePulses,
+}
+"""Environment kind → its section (add a kind here and to :data:`EnvironmentKinds`)."""
+
+
+def _environment(value: Any) -> Any:
+    if value is None or (isinstance(value, Mapping) and not value):
+        return {"kind": "free"}
+    kinds = ", ".join(ENVIRONMENT_KINDS)
+    if not isinstance(value, Mapping):
+        raise fail(f"expected a mapping with a 'kind' key ({kinds}), got {describe(value)}")
+    if "kind" not in value:
+        raise fail(f"required key is missing; accepted: {kinds}", subpath=("kind",))
+    if value["kind"] not in ENVIRONMENT_KINDS:
+        raise fail(f"got {value['kind']!r}; accepted: {kinds}", subpath=("kind",))
+    return value
+
+
+EnvironmentKinds = Annotated[
+    Free | Plane | MovingPlane | ForcePulses,
+    Field(discriminator="kind"),
+]
+Environment = Annotated[EnvironmentKinds, BeforeValidator(_environment)]
+
+
+# --- reference -------------------------------------------------------------------------------------
+def _reference(value: Any) -> Any:
+    kinds = ", ".join(REFERENCE_KINDS)
+    if not isinstance(value, Mapping) or "kind" not in value:
+        raise fail(f"expected a mapping with a 'kind' key ({kinds})")
+    kind = value["kind"]
+    if kind not in REFERENCE_KINDS:
+        raise fail(f"got {kind!r}; accepted: {kinds}", subpath=("kind",))
+    accepted = [k.name for k in reference_keywords(kind, value)] + list(REFERENCE_EXTRA_KEYS)
+    for key in value:
+        if not isinstance(key, str):
+            raise fail(f"keys must be strings, got {describe(key)}")
+        if key != "kind" and key not in accepted:
+            raise fail(f"unknown key of a {kind!r} reference; accepted: kind, {', '.join(accepted)}", subpath=(key,))
+    if "offset" in value:
+        if "goal" in value:
+            raise fail("give either goal or offset, not both", subpath=("offset",))
+        if "start" not in value:
+            raise fail("needs reference.start (a position or 'current')", subpath=("offset",))
+    return freeze(value)
+
+
+Reference = Annotated[
+    FrozenDict,
+    BeforeValidator(_reference),
+    WithJsonSchema({"type": "object", "required": ["kind"], "properties": {"kind": {"enum": list(REFERENCE_KINDS)}}}),
+]
+"""``{kind, <the reference class's keywords>}`` (:mod:`impctl.references`); ``start``, ``q0`` and
+``position`` may be ``current`` (the initial tool position or configuration); ``offset`` gives
+``goal = start + offset``."""
+
+
+# --- controller and learner ------------------------------------------------------------------------
+def _model_source(value: Any) -> Any:
+    if not isinstance(value, str):
+        raise fail(f"expected a string, got {describe(value)}")
+    if value not in ("nominal", "perturbed", "none") and not value.startswith("identified:"):
+        raise fail(f"got {value!r}; accepted: nominal, perturbed, identified:PATH, none")
+    return value
+
+
+ModelSource = Annotated[
+    str,
+    BeforeValidator(_model_source),
+    WithJsonSchema({"anyOf": [{"enum": ["nominal", "perturbed", "none"]}, {"pattern": "^identified:.+"}]}),
+]
+"""What the controller is granted: the nominal model, a perturbed copy, an identified model
+file (``identified:PATH``, relative to the scenario file) or none (kinematics only)."""
+
+
+def _registered(kind: str) -> Any:
+    def check(value: Any) -> Any:
+        if not isinstance(value, str):
+            raise fail(f"expected a string, got {describe(value)}")
+        names = registry.names(kind)
+        if value not in names:
+            raise fail(f"unknown {kind} {value!r}; accepted: {', '.join(names)}")
+        return value
+
+    return Annotated[str, BeforeValidator(check)]
+
+
+class Controller(Section):
+    NULL_IS_EMPTY = False
+    type: _registered("controller")  # type: ignore[valid-type]
+    model: ModelSource = "nominal"
+    model_perturbation: Perturbation = Perturbation()
+    friction: Friction | None = None
+    params: Params = FrozenDict()
+
+    @model_validator(mode="after")
+    def _params(self) -> Controller:
+        check_component_params("controller", self.type, self.params)
+        return self
+
+
+class Stop(Section):
+    metric: Str | None = None
+    tolerance: Float | None = None
+    patience: PositiveInt | None = None
+
+    @model_validator(mode="after")
+    def _needs_metric(self) -> Stop:
+        if (self.tolerance is not None or self.patience is not None) and self.metric is None:
+            raise fail("a tolerance or patience needs the metric it applies to", subpath=("metric",))
+        return self
+
+
+class Learner(Section):
+    NULL_IS_EMPTY = False
+    type: _registered("learner")  # type: ignore[valid-type]
+    trials: PositiveInt
+    params: Params = FrozenDict()
+    stop: Stop = Stop()
+    keep_trials: choice(("all", "first_best_last")) = "first_best_last"  # type: ignore[valid-type]
+
+    @model_validator(mode="after")
+    def _params(self) -> Learner:
+        check_component_params("learner", self.type, self.params)
+        return self
+
+
+# --- simulation, task, outputs ---------------------------------------------------------------------
+class Rates(Section):
+    """Integration and control periods (s) and the integrator."""
+
+    physics_dt_s: PositiveFloat = 0.001
+    control_dt_s: PositiveFloat = 0.001
+    integrator: choice(tuple(INTEGRATORS)) = "semi_implicit_euler"  # type: ignore[valid-type]
+    velocity_bound_radps: PositiveFloat = 100.0
+
+    @model_validator(mode="after")
+    def _rates(self) -> Rates:
+        try:
+            check_timesteps(self.physics_dt_s, self.control_dt_s)
+        except ImpctlError as exc:
+            raise fail(str(exc), subpath=("control_dt_s",)) from None
+        return self
+
+
+class Simulation(Rates):
+    NULL_IS_EMPTY = False
+    duration_s: PositiveFloat
+
+    @model_validator(mode="after")
+    def _duration(self) -> Simulation:
+        if self.duration_s < self.control_dt_s:
+            raise fail(
+                f"must be at least one control step ({self.control_dt_s} s), got {self.duration_s}",
+                subpath=("duration_s",),
+            )
+        return self
+
+
+class Outputs(Section):
+    plots: Bool = True
+    viewer: Bool = True
+    trajectory: Bool = True
+
+
+class Failure(Section):
+    """A trial meeting one of these is ``failed`` (:class:`impctl.outcome.FailureLimits`; null: not checked)."""
+
+    force_max_n: NonNegFloat | None = None
+    contact_loss_max_s: NonNegFloat | None = None
+    saturation_fraction_max: NonNegFloat | None = 0.05
+    position_error_max_m: NonNegFloat | None = None
+    joint_error_max_rad: NonNegFloat | None = None
+
+    @model_validator(mode="after")
+    def _fraction(self) -> Failure:
+        frac = self.saturation_fraction_max
+        if frac is not None and frac > 1:
+            raise fail(f"expected a fraction in [0, 1], got {frac}", subpath=("saturation_fraction_max",))
+        return self
+
+
+class Task(Section):
+    """What the metrics measure: a force target along an axis (world), contact threshold, band;
+    the trial's failure conditions."""
+
+    force_target_n: Float | None = None
+    force_axis: Vector3 = (0.0, 0.0, 1.0)
+    contact_threshold_n: NonNegFloat = 0.5
+    settling_band: PositiveFloat = 0.05
+    failure: Failure = Failure()
+
+    @model_validator(mode="after")
+    def _axis(self) -> Task:
+        if not np.linalg.norm(self.force_axis) > 0:
+            raise fail("must be a non-zero vector", subpath=("force_axis",))
+        return self
+
+
+__all__ = [
+    "ENVIRONMENT_KINDS",
+    "Controller",
+    "Environment",
+    "ForcePulses",
+    "Free",
+    "Friction",
+    "Learner",
+    "MovingPlane",
+    "NonNegInt",
+    "Outputs",
+    "Payload",
+    "Perturbation",
+    "Plane",
+    "Plant",
+    "Pulse",
+    "Rates",
+    "Reference",
+    "Robot",
+    "Sensors",
+    "Simulation",
+    "Stop",
+    "Task",
+]
