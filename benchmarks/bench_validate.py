@@ -56,7 +56,8 @@ def main() -> None:
         print(f"{name:26s} {load_ms:8.2f} {check_ms:9.2f} {build_ms:9.1f} {build_ms / (load_ms + check_ms):14.1f}x")
     print(f"slowest validate (load + check, in process): {worst:.1f} ms")
     t0 = time.perf_counter()
-    proc = subprocess.run([sys.executable, "-m", "impctl.cli", "validate", "quickstart"], capture_output=True, text=True)
+    cmd = [sys.executable, "-m", "impctl.cli", "validate", "quickstart"]
+    proc = subprocess.run(cmd, capture_output=True, text=True)
     wall = time.perf_counter() - t0
     print(f"`impctl validate quickstart` wall time (fresh interpreter, imports included): {wall:.2f} s, "
           f"exit {proc.returncode}")
