@@ -138,12 +138,12 @@ def test_identification_scenarios_one_rule_for_run_validate_identify(tmp_path, c
     capsys.readouterr()
     # validate runs the identification's own checks (without generating data)
     assert cli_error(["validate", str(path), "--set", "identification.model.method=magic"], capsys) == (
-        f"impctl: error: {path}: identification.model.method: expected one of ols, wls, "
-        "physically_consistent, roveda_mass_com, got 'magic'"
+        f"impctl: error: {path}: identification.model.method: got 'magic'; accepted: ols, wls, "
+        "physically_consistent, roveda_mass_com"
     )
     assert cli_error(["run", str(path), "--set", "identification.bogus=1"], capsys) == (
-        f"impctl: error: {path}: identification: unknown key(s) bogus; valid keys: nominal, training, "
-        "validation, data, measurement, model"
+        f"impctl: error: {path}: identification.bogus: unknown key; accepted keys here: data, measurement, model, "
+        "nominal, training, validation"
     )
     log = tmp_path / "log.csv"
     log.write_text("")
