@@ -30,7 +30,7 @@ from .references import Reference, reference_from_config
 from .schema import Scenario
 from .schema.sections import ENVIRONMENT_KINDS, Perturbation, Plant, Robot
 from .schema.types import FrozenDict, describe, thaw
-from .sim.contact import ForcePulses, FreeSpace, MassSpringDamperPlane, SpringDamperPlane
+from .sim.contact import ForcePulses, FreeSpace, MassSpringDamperPlane, SpringDamperPlane, VaryingStiffnessPlane
 from .sim.plant import Plant as PlantModel
 from .sim.sensors import ForceTorqueSensor, JointStateSensor
 from .sim.simulator import Simulator
@@ -186,6 +186,9 @@ def environment_model(env: Any, tool0: np.ndarray) -> Any:
     normal = list(env.normal)
     if kind == "plane":
         return SpringDamperPlane(env.stiffness_npm, env.damping_nspm, point, normal)
+    if kind == "varying_plane":
+        return VaryingStiffnessPlane(list(env.stiffness_npm), list(env.boundaries_m), list(env.along),
+                                     env.damping_nspm, point, normal)
     return MassSpringDamperPlane(
         env.mass_kg,
         env.stiffness_npm,

@@ -140,5 +140,8 @@ def test_diverging_network_ends_with_status_and_keeps_data(tmp_path):
     ("controller.params.freeze_after_s=-1", "controller.params.freeze_after_s"),
 ])
 def test_bad_parameters_name_their_key(override, path):
+    # parameter values are the controller's own checks: impctl.build.check (impctl validate) runs them
+    from impctl.build import check
+
     with pytest.raises(ScenarioError, match=path.replace(".", r"\.")):
-        load_scenario("jung_hsia_wall", [override])
+        check(load_scenario("jung_hsia_wall", [override]))

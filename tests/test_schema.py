@@ -211,7 +211,7 @@ def test_key_paths_inside_lists_and_kinds(tmp_path):
     f = _write(tmp_path, yaml.safe_dump(raw))
     with pytest.raises(ScenarioError) as info:
         load_scenario(f)
-    assert str(info.value) == f"{f}: environment.kind: got 'wall'; accepted: free, plane, moving_plane, force_pulses"
+    assert str(info.value) == f"{f}: environment.kind: got 'wall'; accepted: free, plane, moving_plane, force_pulses, varying_plane"
     raw = read_yaml(QUICKSTART)
     raw["reference"]["durtion"] = 1.0
     f = _write(tmp_path, yaml.safe_dump(raw))

@@ -205,7 +205,8 @@ class ForcePulses(Section):
 
 
 class _Surface(Section):
-    stiffness_npm: PositiveFloat
+    """A contact plane: a point on it (world, or offset from the initial tool position) and its normal."""
+
     point_m: Vector3 | None = None
     point_offset_m: Vector3 | None = None
     normal: Vector3
@@ -229,13 +230,38 @@ class Plane(_Surface):
     """A unilateral spring-damper surface (pushes, never pulls)."""
 
     kind: Literal["plane"] = "plane"
+    stiffness_npm: PositiveFloat
     damping_nspm: NonNegFloat = 0.0
+
+
+class VaryingPlane(_Surface):
+    """A spring-damper plane whose stiffness changes across ``boundaries_m`` along ``along``
+    (:class:`impctl.sim.contact.VaryingStiffnessPlane`): one stiffness per patch (N/m)."""
+
+    kind: Literal["varying_plane"] = "varying_plane"
+    stiffness_npm: Vector
+    boundaries_m: Vector = ()
+    along: Vector3
+    damping_nspm: NonNegFloat = 0.0
+
+    @model_validator(mode="after")
+    def _patches(self) -> VaryingPlane:
+        if not self.stiffness_npm or min(self.stiffness_npm) <= 0:
+            raise fail("expected one or more stiffness values > 0 N/m", subpath=("stiffness_npm",))
+        n_b = len(self.stiffness_npm) - 1
+        if len(self.boundaries_m) != n_b:
+            raise fail(f"expected {n_b} values, got {len(self.boundaries_m)}", subpath=("boundaries_m",))
+        b = self.boundaries_m
+        if any(b1 <= b0 for b0, b1 in zip(b, b[1:])):
+            raise fail(f"boundaries must increase, got {list(b)}", subpath=("boundaries_m",))
+        return self
 
 
 class MovingPlane(_Surface):
     """A mass on a spring-damper behind a stiff contact surface."""
 
     kind: Literal["moving_plane"] = "moving_plane"
+    stiffness_npm: PositiveFloat
     mass_kg: PositiveFloat
     damping_nspm: NonNegFloat
     contact_stiffness_npm: PositiveFloat = 1e5
@@ -247,6 +273,7 @@ ENVIRONMENT_KINDS: dict[str, type[Section]] = {
     "plane": Plane,
     "moving_plane": MovingPlane,
     "force_pulses": ForcePulses,
+    "varying_plane": VaryingPlane,
 }
 """Environment kind → its section (add a kind here and to :data:`EnvironmentKinds`)."""
 
@@ -265,7 +292,7 @@ def _environment(value: Any) -> Any:
 
 
 EnvironmentKinds = Annotated[
-    Free | Plane | MovingPlane | ForcePulses,
+    Free | Plane | MovingPlane | ForcePulses | VaryingPlane,
     Field(discriminator="kind"),
 ]
 Environment = Annotated[EnvironmentKinds, BeforeValidator(_environment)]
@@ -466,6 +493,7 @@ __all__ = [
     "Robot",
     "Sensors",
     "Simulation",
+    "VaryingPlane",
     "Stop",
     "Task",
 ]
