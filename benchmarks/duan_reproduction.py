@@ -29,15 +29,26 @@ from impctl.duan.demonstrations import (
     position_ik,
 )
 from impctl.duan.motion import learn_motion_model, rollout
-from impctl.duan.variable_impedance import learn_impedance_profile
+from impctl.duan.variable_impedance import executed_loop_check, learn_impedance_profile
 from impctl.exceptions import InvalidGains
 from impctl.model import load_robot
 from impctl.references import ConstantReference
 from impctl.sim.contact import ForcePulses
 from impctl.sim.plant import Plant
+from impctl.sim.sensors import JointStateSensor
 from impctl.sim.simulator import Simulator
 
 Q_SEED = np.array([0.0, 1.0, 0.0, 1.6])
+# the bundled scenarios' realistic plant: model mismatch (the controller keeps the URDF) and noisy joints
+MISMATCH = {"mass_scale": 1.05, "com_offset_m": 0.005, "inertia_scale": 1.1}
+NOISE = (1e-4, 0.01)            # σ_q rad, σ_v rad/s
+
+
+def plants(robot):
+    """(label, plant, joint sensor factory) for the exact plant and the bundled scenarios' realistic one."""
+    return [("exact model, exact sensors", Plant(robot), lambda: None),
+            ("mismatch + noise (scenarios)", Plant(robot.perturbed(**MISMATCH)),
+             lambda: JointStateSensor(robot.nq, robot.nv, *NOISE))]
 
 
 def context(robot, q0, duration, dt=1e-3):
@@ -90,19 +101,23 @@ def placement(seed, robot, quick):
               f"{1e3 * model.stats['train_rmse_raw']:.1f} mm/s; final distance mean "
               f"{1e3 * np.mean(final):.4g} mm (max {1e3 * np.max(final):.4g}), within 5 cm: {ok.sum()}/12")
     n = 3 if quick else 12
-    finals = []
-    t0 = time.perf_counter()
+    ctrls = []
     for s in starts[:n]:
         q0 = position_ik(robot, s, Q_SEED)
         ctx, ref = context(robot, q0, 10.0)
-        ctrl = DuanUnified(ctx, demonstration={"kind": "placement"}, seed=seed)
-        tr = Simulator(Plant(robot)).run(ctrl, ref, q0, duration_s=10.0, rng=np.random.default_rng(0))
-        finals.append((np.linalg.norm(tr.info["desired_position"][-1] - ctrl.motion.target),
-                       np.linalg.norm(tr.tool_position[-1] - ctrl.motion.target)))
-    finals = np.array(finals)
-    print(f"  on the WAM plant ({n} starts, 10 s each, {time.perf_counter() - t0:.0f} s): final x_d "
-          f"{1e3 * finals[:, 0].mean():.4g} mm, final tool position {1e3 * finals[:, 1].mean():.4g} mm "
-          f"(max {1e3 * finals[:, 1].max():.4g}) from the target; paper: 1.8565 mm")
+        ctrls.append((q0, ref, DuanUnified(ctx, demonstration={"kind": "placement"}, seed=seed)))
+    for label, plant, sensor in plants(robot):
+        finals = []
+        t0 = time.perf_counter()
+        for q0, ref, ctrl in ctrls:
+            tr = Simulator(plant, joint_sensor=sensor()).run(ctrl, ref, q0, duration_s=10.0,
+                                                             rng=np.random.default_rng(0))
+            finals.append((np.linalg.norm(tr.info["desired_position"][-1] - ctrl.motion.target),
+                           np.linalg.norm(tr.tool_position[-1] - ctrl.motion.target)))
+        finals = np.array(finals)
+        print(f"  on the WAM plant, {label} ({n} starts, 10 s each, {time.perf_counter() - t0:.0f} s): final x_d "
+              f"{1e3 * finals[:, 0].mean():.4g} mm, final tool position {1e3 * finals[:, 1].mean():.4g} mm "
+              f"(max {1e3 * finals[:, 1].max():.4g}) from the target; paper: 1.8565 mm")
 
 
 def doll_box(seed, robot, quick):
@@ -140,25 +155,33 @@ def doll_box(seed, robot, quick):
     pulses = [(1.5, 2.5, [0, 0, -8.0]), (6.0, 7.0, [0, 0, -8.0])]
     if not quick:
         pulses += [(12.0, 13.0, [8.0, 0, 0]), (22.0, 23.0, [8.0, 0, 0])]
-    t0 = time.perf_counter()
-    tr = Simulator(Plant(robot), ForcePulses(pulses)).run(ctrl, ref, q0, duration_s=duration,
-                                                            rng=np.random.default_rng(0))
-    t_sim = time.perf_counter() - t0
-    e = tr.info["desired_position"] - tr.tool_position
-    print(f"  reproduction on the WAM ({duration} s; learning {t_learn:.1f} s, simulation {t_sim:.1f} s, "
-          f"status {tr.status}); final distance to the box target "
-          f"{1e3 * np.linalg.norm(tr.tool_position[-1] - ctrl.motion.target):.3f} mm")
-    for a, b, f in pulses:
-        sel = (tr.t >= a) & (tr.t < b)
-        axis = int(np.argmax(np.abs(f)))
-        dev = np.abs(e[sel, axis]).max()
-        kk = tr.info["stiffness"][sel][:, axis, axis].mean()
-        print(f"    push {np.abs(f).max():.0f} N along {'xyz'[axis]} at {a:.1f}-{b:.1f} s: K_{'xyz'[axis] * 2} ≈ "
-              f"{kk:.0f} N/m, max deflection {1e3 * dev:.1f} mm (f/k = {1e3 * np.abs(f).max() / kk:.1f} mm)")
-    quiet = np.ones(len(tr.t), bool)
-    for a, b, _ in pulses:
-        quiet &= ~((tr.t >= a - 0.1) & (tr.t < b + 1.5))
-    print(f"    tracking |x_d − x| outside the pushes: max {1e3 * np.linalg.norm(e[quiet], axis=1).max():.2f} mm")
+    for label, plant, sensor in plants(robot):
+        t0 = time.perf_counter()
+        tr = Simulator(plant, ForcePulses(pulses), joint_sensor=sensor()).run(ctrl, ref, q0, duration_s=duration,
+                                                                             rng=np.random.default_rng(0))
+        t_sim = time.perf_counter() - t0
+        e = tr.info["desired_position"] - tr.tool_position
+        print(f"  reproduction on the WAM, {label} ({duration} s; learning {t_learn:.1f} s, simulation "
+              f"{t_sim:.1f} s, status {tr.status}); final distance to the box target "
+              f"{1e3 * np.linalg.norm(tr.tool_position[-1] - ctrl.motion.target):.3f} mm")
+        for a, b, f in pulses:
+            sel = (tr.t >= a) & (tr.t < b)
+            axis = int(np.argmax(np.abs(f)))
+            dev = np.abs(e[sel, axis]).max()
+            kk = tr.info["stiffness"][sel][:, axis, axis].mean()
+            print(f"    push {np.abs(f).max():.0f} N along {'xyz'[axis]} at {a:.1f}-{b:.1f} s: "
+                  f"K_{'xyz'[axis] * 2} ≈ {kk:.0f} N/m, max deflection {1e3 * dev:.1f} mm "
+                  f"(f/k = {1e3 * np.abs(f).max() / kk:.1f} mm)")
+        quiet = np.ones(len(tr.t), bool)
+        for a, b, _ in pulses:
+            quiet &= ~((tr.t >= a - 0.1) & (tr.t < b + 1.5))
+        print(f"    tracking |x_d − x| outside the pushes: max {1e3 * np.linalg.norm(e[quiet], axis=1).max():.2f} mm, "
+              f"rms {1e3 * np.sqrt(np.mean(np.sum(e[quiet] ** 2, axis=1))):.2f} mm")
+        lam = np.linalg.eigvalsh(tr.info["task_inertia"])
+        rep = executed_loop_check(tr.t, tr.info["stiffness"], tr.info["damping"], tr.info["task_inertia"])
+        print(f"    executed loop: Λ(q) eigenvalues {lam.min():.2f}-{lam.max():.2f} kg along the path (check's M = "
+              f"{ctrl.M[0, 0]:g} kg); (23)/(28) with Λ(q): α = {rep.alpha:.3g} 1/s (target model's "
+              f"{ctrl.profile.alpha:.3g}), max eig Γ = {rep.gamma_max_eig.max():.4g}, passed = {rep.passed}")
 
 
 def main():

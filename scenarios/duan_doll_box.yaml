@@ -21,7 +21,16 @@ robot:
   tool_frame: tool
   q0: [0.4833001436504989, 1.2347663907889563, 0.26336561918214085, 1.9455089354813233]  # tool at (0.45, 0.35, -0.20) m, the demonstration's start
 plant:
+  # the controller's model (model: nominal) is the URDF; the true arm differs, and its encoders
+  # and differentiated velocities are noisy (measured effect: benchmarks/duan_reproduction.py)
+  perturbation:
+    mass_scale: 1.05            # link masses 5 % heavier than the model
+    com_offset_m: 0.005         # CoMs 5 mm off along every axis
+    inertia_scale: 1.1
   torque_limits: urdf
+  sensors:
+    joint_position_noise_rad: 1.0e-4     # rad, gaussian (encoder resolution order)
+    joint_velocity_noise_radps: 0.01     # rad/s, gaussian (filtered differentiated velocity)
 environment:
   kind: force_pulses    # a person pushes the tool during the reproduction (8 N, 1 s each):
   pulses:               # compliant phase, over the obstacle (stiff in z), compliant, at the box (stiff in x)

@@ -10,7 +10,16 @@ robot:
   tool_frame: tool
   q0: [0.31461931720159975, 0.8559801919263555, 0.18661333034275895, 1.959732149073886]  # tool at (0.544, 0.252, 0.014) m
 plant:
+  # the controller's model (model: nominal) is the URDF; the true arm differs, and its encoders
+  # and differentiated velocities are noisy (measured effect: benchmarks/duan_reproduction.py)
+  perturbation:
+    mass_scale: 1.05            # link masses 5 % heavier than the model
+    com_offset_m: 0.005         # CoMs 5 mm off along every axis
+    inertia_scale: 1.1
   torque_limits: urdf
+  sensors:
+    joint_position_noise_rad: 1.0e-4     # rad, gaussian (encoder resolution order)
+    joint_velocity_noise_radps: 0.01     # rad/s, gaussian (filtered differentiated velocity)
 environment:
   kind: free
 reference:

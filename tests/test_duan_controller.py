@@ -120,3 +120,68 @@ def test_a_controller_without_a_seeded_generator_is_refused(wam):
     ctx, _ = _context(robot, q0, 1.0)
     with pytest.raises(InvalidGains, match="give controller.params.seed or a seeded ControllerContext.rng"):
         DuanUnified(ctx, demonstration=FAST_DEMO)
+
+
+def test_null_space_term_is_dynamically_consistent(wam):
+    from impctl.controllers.duan_unified import nullspace_torque
+    from impctl.dynamics import RobotDynamics
+
+    robot, q0 = wam
+    dyn = RobotDynamics(robot)
+    rng = np.random.default_rng(0)
+    for q in (q0, q0 + rng.normal(0, 0.2, 4)):
+        J = dyn.frame_jacobian(q, "tool")[:3]
+        M = dyn.mass_matrix(q)
+        Minv_Jt = np.linalg.solve(M, J.T)
+        Lam = np.linalg.inv(J @ Minv_Jt)
+        tau0 = rng.normal(size=4)
+        dyn_t = nullspace_torque(J, tau0, Minv_Jt, Lam)
+        kin_t = nullspace_torque(J, tau0)
+        # no task-space acceleration from the dynamically consistent term: J M⁻¹ τ_n = 0
+        assert np.linalg.norm(J @ np.linalg.solve(M, dyn_t)) < 1e-12 * np.linalg.norm(tau0)
+        assert np.linalg.norm(J @ np.linalg.solve(M, kin_t)) > 1e-2 * np.linalg.norm(tau0)
+
+
+def test_null_space_damping_does_not_disturb_the_task(wam, controller):
+    # start with a pure self-motion (J q̇0 = 0, 1 rad/s): damping it through the kinematic projector
+    # pushes the tool off the path, through the dynamically consistent one it does not
+    from impctl.dynamics import RobotDynamics
+
+    robot, q0 = wam
+    ctrl, ref = controller
+    J = RobotDynamics(robot).frame_jacobian(q0, "tool")[:3]
+    v0 = np.linalg.svd(J)[2][-1]
+    err = {}
+    saved = ctrl.dn, ctrl.dynamic_null
+    try:
+        for label, dn, dynamic in (("dynamic", 20.0, True), ("kinematic", 20.0, False)):
+            ctrl.dn, ctrl.dynamic_null = dn, dynamic
+            tr = Simulator(Plant(robot)).run(ctrl, ref, q0, v0, duration_s=1.0, rng=np.random.default_rng(0))
+            err[label] = np.linalg.norm(tr.info["desired_position"] - tr.tool_position, axis=1).max()
+            assert np.linalg.norm(tr.v[-1]) < 0.2                         # the self-motion is damped
+    finally:
+        ctrl.dn, ctrl.dynamic_null = saved
+    assert err["dynamic"] < 1.5e-3 and err["kinematic"] > 5 * err["dynamic"], err
+
+
+def test_executed_loop_certificate_uses_the_arms_task_inertia(wam, controller):
+    from impctl.duan.variable_impedance import executed_loop_check
+
+    robot, q0 = wam
+    ctrl, ref = controller
+    tr = Simulator(Plant(robot)).run(ctrl, ref, q0, duration_s=7.0, rng=np.random.default_rng(0))
+    K, B, Lam = tr.info["stiffness"], tr.info["damping"], tr.info["task_inertia"]
+    # Λ(q) logged is the granted model's task inertia at the measured q
+    from impctl.dynamics import RobotDynamics
+
+    dyn = RobotDynamics(robot)
+    k = 3000
+    J = dyn.frame_jacobian(tr.q[k], "tool")[:3]
+    np.testing.assert_allclose(Lam[k], np.linalg.inv(J @ np.linalg.solve(dyn.mass_matrix(tr.q[k]), J.T)),
+                               rtol=1e-9)
+    rep = executed_loop_check(tr.t, K, B, Lam)
+    lam_max = np.linalg.eigvalsh(Lam)[:, -1].max()
+    assert rep.alpha == pytest.approx(np.linalg.eigvalsh(B).min() / lam_max)
+    assert rep.passed, rep.message()
+    # a heavier arm (4x Λ) leaves too little α for the stiffness rises of this profile
+    assert not executed_loop_check(tr.t, K, B, 4.0 * Lam).passed

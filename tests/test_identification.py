@@ -366,6 +366,7 @@ def test_identify_from_scenario_writes_outputs(tmp_path):
     sigma = 12.7 * 0.05
     rms = np.array(summary["validation"]["rms_nm"])
     assert np.all(np.abs(rms / sigma - 1) < 0.2)
+    assert summary["validation_raw_torques"] is None          # inverse-dynamics data are not filtered
     assert "| [N m] | 1 | 2 | 3 | 4 | 5 | 6 |" in (out / "validation.md").read_text()
     with pytest.warns(InconsistentModelWarning):
         robot, fr = load_identified_model(out / "model.yaml", load_robot("ur10"), on_inconsistent="warn")
@@ -409,3 +410,21 @@ def test_physically_consistent_model_file_loads_and_a_marked_inconsistent_one_wa
     path.write_text(yaml.safe_dump(bad))
     with pytest.raises(ModelError, match="accept_physically_inconsistent must be true or false"):
         load_identified_model(path, ur10)
+
+
+def test_closed_loop_filtered_data_keep_the_raw_torques_for_validation(truth, nominal):
+    """The pipeline's 10 Hz filter lowers the validation RMS below the noise; against the raw
+    torques (Roveda Table VI's data) the figure cannot beat the noise σ."""
+    traj, _ = _closed_loop_traj(truth, nominal, 20.0, 1e-3)
+    sigma = 1.27
+    kw = dict(rng=np.random.default_rng(5), torque_noise_nm=sigma, derivatives="filter", cutoff_hz=10.0,
+              sample_rate_hz=125.0)
+    data = from_trajectory(traj, **kw)
+    assert data.tau_raw is not None and data.tau_raw.shape == data.tau.shape
+    res = identify(data.select(slice(0, 1500)), nominal, armature=True, method="wls")
+    val = data.select(slice(1500, None))
+    pred = res.predict_data(val)
+    filt = np.sqrt(np.mean((val.tau - pred) ** 2, axis=0))
+    raw = np.sqrt(np.mean((val.tau_raw - pred) ** 2, axis=0))
+    assert np.all(filt < 0.6 * sigma), filt
+    assert np.all(raw > 0.95 * sigma) and np.all(raw < 1.3 * sigma), raw

@@ -15,9 +15,20 @@ learning from demonstration, not a learner across trials):
 Per control step (eq. (4) executed through eq. (29)):
 
     F = M ẍ_d + B(t)(ẋ_d − ẋ) + K(t)(x_d − x),   ẋ_d = f(x_d), ẍ_d = ḟ(x_d)          (4)
-    τ = g(q) + J(q)ᵀ F  [− D_n N(q)ᵀ q̇]                                              (29)
+    τ = g(q) + J(q)ᵀ F  [+ (I − Jᵀ J̄ᵀ)(−D_n q̇)],  J̄ = M⁻¹JᵀΛ, Λ = (J M⁻¹ Jᵀ)⁻¹        (29)
 
-with x, ẋ = J q̇ from the measured joints and the granted model; J the 3×nv linear Jacobian.
+with x, ẋ = J q̇ from the measured joints and the granted model; J the 3×nv linear Jacobian,
+M(q) the granted joint inertia and Λ(q) the task inertia it implies (logged as ``task_inertia``).
+
+What the stability check certifies (and what it does not): the check of eqs. (23)/(28) is
+run before execution on the TARGET model M ë + B(t) ė + K(t) e = 0 with the constant M =
+``inertia_kg``. The executed loop is different: its inertia is the arm's Λ(q(t)) (the −Mẍ term
+is not applied, see below), it has the arm's Coriolis terms, and the feed-forward M ẍ_d leaves
+(Λ − M) ẍ_d. :func:`impctl.duan.variable_impedance.executed_loop_check` re-runs (23)/(28)
+with Λ(q) of the executed trajectory in place of M, sample by sample (α from the largest
+eigenvalue of Λ along the path, eq. (25)); it certifies the frozen-inertia loop
+Λ(q_k) ë + B ė + K e = 0 at every sample, not the Λ̇/Coriolis cross terms nor the feed-forward
+mismatch, which are bounded by the slow motion but not proven here.
 
 Deviations from the paper, on purpose:
 - Eq. (4)'s −M ẍ term needs the measured Cartesian acceleration, which the controller does not
@@ -27,7 +38,10 @@ Deviations from the paper, on purpose:
   arm's own Λ(q); M enters the stability check, so the default M = 2.5 kg bounds the largest
   eigenvalue of the WAM's Λ(q) in the workspace used (≈ 2.3–2.6 kg, measured).
 - The 4-DoF WAM is redundant for a 3-D position task; the self-motion that JᵀF does not see is
-  damped by a null-space joint damping −D_n (I − Jᵀ J⁺ᵀ) q̇ (J⁺ = Jᵀ(JJᵀ)⁻¹), not in the paper.
+  damped by a null-space joint damping, not in the paper, projected dynamically consistently
+  (Khatib 1987): τ_n = (I − Jᵀ J̄ᵀ)(−D_n q̇) produces no task-space acceleration (J M⁻¹ τ_n = 0),
+  so it does not disturb the impedance. ``nullspace_projection: kinematic`` keeps the earlier
+  (I − Jᵀ J⁺ᵀ) with J⁺ = Jᵀ(JJᵀ)⁻¹, which does (measured in tests/test_duan_controller.py).
 - K(t), B(t) are indexed by time along the demonstration (the paper's K_{n,Δt}) and linearly
   interpolated between the 500 Hz samples; after the demonstration's end the last value is held.
 - Demonstrations are simulated teachers unless a file is given (see demonstrations.py).
@@ -108,7 +122,7 @@ def check_demonstration_spec(spec: dict | None) -> tuple[str, dict]:
 
 
 def _check_options(context: ControllerContext, stabilization: str, on_unstable: str, inertia_term: str,
-                   start: str, nullspace_damping_nms: float) -> None:
+                   start: str, nullspace_damping_nms: float, nullspace_projection: str = "dynamic") -> None:
     """The options of :class:`DuanUnified` (cheap: no learning)."""
     if context.model is None:
         raise InvalidGains("duan_unified needs a granted model (gravity and the Jacobian of eq. (29))")
@@ -125,6 +139,22 @@ def _check_options(context: ControllerContext, stabilization: str, on_unstable: 
         raise InvalidGains(f"controller.params.start: expected 'current' or 'demonstration', got {start!r}")
     if nullspace_damping_nms < 0:
         raise InvalidGains(f"controller.params.nullspace_damping_nms must be >= 0, got {nullspace_damping_nms}")
+    if nullspace_projection not in ("dynamic", "kinematic"):
+        raise InvalidGains(f"controller.params.nullspace_projection: expected 'dynamic' or 'kinematic', "
+                           f"got {nullspace_projection!r}")
+
+
+def nullspace_torque(J: np.ndarray, tau0: np.ndarray, Minv_Jt: np.ndarray | None = None,
+                     task_inertia: np.ndarray | None = None) -> np.ndarray:
+    """Null-space projection of a joint torque τ0 (N·m) for the task Jacobian J (m × nv).
+
+    With ``Minv_Jt`` = M⁻¹Jᵀ and ``task_inertia`` Λ = (J M⁻¹ Jᵀ)⁻¹: the dynamically consistent
+    (I − Jᵀ J̄ᵀ) τ0, J̄ = M⁻¹JᵀΛ (Khatib 1987), for which J M⁻¹ τ = 0. Without them: the
+    kinematic (I − Jᵀ J⁺ᵀ) τ0, J⁺ = Jᵀ(JJᵀ)⁻¹, for which J τ = 0 only (it accelerates the task).
+    """
+    if Minv_Jt is None:
+        return tau0 - J.T @ np.linalg.solve(J @ J.T, J @ tau0)
+    return tau0 - J.T @ (task_inertia @ (Minv_Jt.T @ tau0))
 
 
 class DuanUnified(Controller):
@@ -139,6 +169,7 @@ class DuanUnified(Controller):
     inertia_kg M (scalar, 3 values or 3×3); alpha_per_s α (None: eq. (25)); on_unstable
     ("refuse" | "clamp" | "accept"); impedance_demo (index of the demonstration whose forces set
     K); inertia_term ("feedforward" | "none"); nullspace_damping_nms D_n (N·m·s/rad);
+    nullspace_projection ("dynamic" (default) | "kinematic");
     start ("current": x_d⁰ = tool position at q0, the paper; "demonstration": the first
     demonstration's start).
     """
@@ -154,9 +185,11 @@ class DuanUnified(Controller):
                  lambda_max_n2: float = PAPER_LAMBDA_MAX_N2, gamma: float = PAPER_GAMMA,
                  inertia_kg: float | list = 2.5, alpha_per_s: float | None = None, on_unstable: str = "refuse",
                  impedance_demo: int = 0, inertia_term: str = "feedforward",
-                 nullspace_damping_nms: float = 2.0, start: str = "current"):
+                 nullspace_damping_nms: float = 2.0, start: str = "current",
+                 nullspace_projection: str = "dynamic"):
         super().__init__(context)
-        _check_options(context, stabilization, on_unstable, inertia_term, start, nullspace_damping_nms)
+        _check_options(context, stabilization, on_unstable, inertia_term, start, nullspace_damping_nms,
+                       nullspace_projection)
         # randomness: the explicit seed if given, else the scenario's seeded generator
         ctx_rng = getattr(context, "rng", None)
         if seed is None and ctx_rng is None:
@@ -191,6 +224,7 @@ class DuanUnified(Controller):
         self.fid = context.model.frame_id(context.tool_frame)
         self.nv = context.nv
         self.dn = float(nullspace_damping_nms)
+        self.dynamic_null = nullspace_projection == "dynamic"
         pin.forwardKinematics(self.model, self.data, np.asarray(context.q0, dtype=float))
         x0 = pin.updateFramePlacement(self.model, self.data, self.fid).translation.copy()
         self.start_position = x0 if start == "current" else self.demonstrations[0].position[0].copy()
@@ -211,7 +245,7 @@ class DuanUnified(Controller):
         bound.apply_defaults()
         a = bound.arguments
         _check_options(context, a["stabilization"], a["on_unstable"], a["inertia_term"], a["start"],
-                       a["nullspace_damping_nms"])
+                       a["nullspace_damping_nms"], a["nullspace_projection"])
         check_demonstration_spec(a["demonstration"])
 
     def _index(self, t: float) -> int:
@@ -231,10 +265,13 @@ class DuanUnified(Controller):
         if self.inertia_term == "feedforward":
             F += self.M @ ad
         tau = pin.computeGeneralizedGravity(model, data, q) + J.T @ F   # Duan eq. (29)
+        Mq = pin.crba(model, data, q)                                    # upper triangle filled
+        Mq = np.triu(Mq) + np.triu(Mq, 1).T
+        Minv_Jt = np.linalg.solve(Mq, J.T)
+        Lam = np.linalg.inv(J @ Minv_Jt)                                 # Λ(q) = (J M⁻¹ Jᵀ)⁻¹
         if self.dn > 0 and self.nv > 3:
-            # null-space damping (addition): −D_n (I − Jᵀ J⁺ᵀ) q̇, J⁺ = Jᵀ(JJᵀ)⁻¹
-            JJt = J @ J.T
-            tau -= self.dn * (v - J.T @ np.linalg.solve(JJt, J @ v))
+            tau += nullspace_torque(J, -self.dn * v, Minv_Jt, Lam) if self.dynamic_null else \
+                nullspace_torque(J, -self.dn * v)
         info = self._info
         info["desired_position"] = xd
         info["desired_velocity"] = vd
@@ -243,6 +280,7 @@ class DuanUnified(Controller):
         info["stiffness"] = K
         info["damping"] = B
         info["gamma_max_eig"] = gmax
+        info["task_inertia"] = Lam
         return Command(tau, info)
 
     def trial_parameters(self) -> dict:

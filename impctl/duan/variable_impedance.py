@@ -266,6 +266,32 @@ def stability_check(t, K, B, M, alpha: float) -> StabilityReport:
     )
 
 
+def executed_loop_check(t, K, B, task_inertia) -> StabilityReport:
+    """(23)/(28) for the EXECUTED loop: the arm's task inertia Λ(q(t)) (N, 3, 3) in place of M.
+
+    α = min_q λ_min(B_q) / max_q λ_max(Λ_q) (eq. (25) with the largest task inertia met along the
+    path), (23a) −α²Λ_q + αB_q + K_q ⪰ 0 and (23b) αΛ_q − B_q ⪯ 0 per sample, Γ_q of (28) with that
+    α. What passes is the frozen-inertia loop Λ(q_k) ë + B ė + K e = 0 at each sample (Duan's
+    Lyapunov argument with M → Λ(q_k)); the Λ̇/Coriolis cross terms and the feed-forward mismatch
+    (Λ − M) ẍ_d of the controller are not covered (see controllers/duan_unified.py).
+    """
+    Lam = np.asarray(task_inertia, dtype=float)
+    K = np.asarray(K, dtype=float)
+    B = np.asarray(B, dtype=float)
+    if Lam.ndim != 3 or Lam.shape != K.shape or Lam.shape != B.shape:
+        raise ImpctlError(f"executed_loop_check: expected Λ, K and B of one shape (N, 3, 3), got "
+                          f"{Lam.shape}, {K.shape}, {B.shape}")
+    alpha = float(np.linalg.eigvalsh(B).min() / np.linalg.eigvalsh(Lam)[:, -1].max())
+    G = gamma_matrices(t, K, B, alpha)
+    return StabilityReport(
+        alpha=alpha,
+        gamma_max_eig=np.linalg.eigvalsh(0.5 * (G + np.swapaxes(G, -1, -2)))[:, -1],
+        cond_a_min_eig=np.linalg.eigvalsh(-alpha**2 * Lam + alpha * B + K)[:, 0],
+        cond_b_max_eig=np.linalg.eigvalsh(alpha * Lam - B)[:, -1],
+        t=np.asarray(t, dtype=float),
+    )
+
+
 def clamp_stiffness_rate(t, K, alpha: float, gamma: float, *, margin: float = 0.0,
                          iterations: int = 40) -> tuple[np.ndarray, np.ndarray, int]:
     """Limit K̇ so that Γ_q ≺ −margin·I at every step (generalised eq. (27), see module doc).

@@ -66,7 +66,9 @@ class IdentificationData:
     """Samples for identification. Shapes: t (N,) s; q, v, a, tau (N, n) in rad, rad/s, rad/s², N·m.
 
     ``source`` says where the data came from; ``notes`` carries processing details (filter
-    cut-off, noise levels, k_t, ...), copied into reports.
+    cut-off, noise levels, k_t, ...), copied into reports. ``tau_raw`` (N, n) or None: the
+    measured torques of the same samples BEFORE the low-pass that ``tau`` went through (what a
+    validation against raw data, as Roveda Table VI, compares with); None when not known.
     """
 
     t: np.ndarray
@@ -77,6 +79,7 @@ class IdentificationData:
     source: str = ""
     robot: str | None = None
     notes: dict = field(default_factory=dict)
+    tau_raw: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         t = np.asarray(self.t, dtype=float)
@@ -97,6 +100,14 @@ class IdentificationData:
         object.__setattr__(self, "t", t)
         for name, X in arrays.items():
             object.__setattr__(self, name, X)
+        if self.tau_raw is not None:
+            raw = np.ascontiguousarray(self.tau_raw, dtype=float)
+            if raw.shape != arrays["tau"].shape or not np.all(np.isfinite(raw)):
+                raise IdentificationError(
+                    f"IdentificationData.tau_raw: expected finite values of shape {arrays['tau'].shape}, "
+                    f"got {raw.shape}"
+                )
+            object.__setattr__(self, "tau_raw", raw)
 
     @property
     def n_samples(self) -> int:
@@ -117,6 +128,7 @@ class IdentificationData:
             self.source,
             self.robot,
             dict(self.notes),
+            None if self.tau_raw is None else self.tau_raw[index],
         )
 
     def with_tau(self, tau: np.ndarray, **notes) -> IdentificationData:
@@ -145,6 +157,7 @@ def concatenate(datasets: Sequence[IdentificationData]) -> IdentificationData:
         " + ".join(d.source for d in datasets),
         datasets[0].robot,
         {"parts": [d.notes for d in datasets]},
+        cat([d.tau_raw for d in datasets]) if all(d.tau_raw is not None for d in datasets) else None,
     )
 
 
@@ -361,7 +374,8 @@ def from_trajectory(
     elif derivatives == "filter":
         tt, qf, vf, af, tauf, info = estimate_derivatives(t, q, v, None, tau, cutoff_hz=cutoff_hz, order=order)
         notes.update(info)
-        data = IdentificationData(tt, qf, vf, af, tauf, source, None, notes)
+        k = info["trimmed_samples_each_end"]
+        data = IdentificationData(tt, qf, vf, af, tauf, source, None, notes, tau[k : t.size - k])
     else:
         raise IdentificationError(f"derivatives: expected 'filter' or 'difference', got {derivatives!r}")
     if sample_rate_hz is not None:
@@ -388,6 +402,7 @@ def decimate(data: IdentificationData, sample_rate_hz: float) -> IdentificationD
         out.source,
         out.robot,
         {**out.notes, "decimated_to_hz": float(sample_rate_hz)},
+        out.tau_raw,
     )
 
 
@@ -534,7 +549,8 @@ def load_log(path: str | Path, *, k_t_nmpa=None, cutoff_hz: float | None = 10.0,
         return IdentificationData(t, q, qd, qdd, tau, f"log {path.name}", robot, notes)
     tt, qf, vf, af, tauf, info = estimate_derivatives(t, q, qd, qdd, tau, cutoff_hz=cutoff_hz, order=order)
     notes.update(info)
-    return IdentificationData(tt, qf, vf, af, tauf, f"log {path.name}", robot, notes)
+    k = info["trimmed_samples_each_end"]
+    return IdentificationData(tt, qf, vf, af, tauf, f"log {path.name}", robot, notes, tau[k : t.size - k])
 
 
 def save_log(

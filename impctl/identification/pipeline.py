@@ -458,6 +458,11 @@ def _run(
     vmet = validation_metrics(val.tau, pred_val)
     tmet = validation_metrics(train.tau, pred_train)
     comparisons = {}
+    vmet_raw = None
+    if val.tau_raw is not None and not np.array_equal(val.tau_raw, val.tau):
+        # the torques above passed the same low-pass as the positions; Roveda Table VI is raw data
+        vmet_raw = validation_metrics(val.tau_raw, pred_val)
+        comparisons[f"{result.method} vs RAW (unfiltered) torques (validation; like Table VI)"] = vmet_raw
     for other in model_cfg.get("compare") or []:
         if other == model_cfg["method"]:
             continue
@@ -539,6 +544,7 @@ def _run(
         "condition_number_scaled": float(result.condition_number_scaled),
         "training": tmet,
         "validation": vmet,
+        "validation_raw_torques": vmet_raw,
         "comparisons": comparisons,
         "friction": None if fr is None else friction_to_dict(fr),
         "noise_sigma_nm": noise_sigma,

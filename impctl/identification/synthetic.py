@@ -206,5 +206,5 @@ def to_identification_data(log: MeasuredLog, *, cutoff_hz: float = 10.0, order: 
     t, q, v, a, tau_f, info = estimate_derivatives(log.t, log.q, tau=log.tau, cutoff_hz=cutoff_hz, order=order)
     k = info["trimmed_samples_each_end"]
     raw = log.tau[k : len(log.t) - k]
-    data = IdentificationData(t, q, v, a, tau_f, source, None, {**log.notes, **info})
+    data = IdentificationData(t, q, v, a, tau_f, source, None, {**log.notes, **info}, raw)
     return data, raw
