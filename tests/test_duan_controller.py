@@ -185,3 +185,26 @@ def test_executed_loop_certificate_uses_the_arms_task_inertia(wam, controller):
     assert rep.passed, rep.message()
     # a heavier arm (4x Λ) leaves too little α for the stiffness rises of this profile
     assert not executed_loop_check(tr.t, K, B, 4.0 * Lam).passed
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="does not hold on a realistic plant (measured): with the bundled scenarios' model mismatch "
+    "(masses +5 %, CoMs 5 mm, inertias +10 %) and joint noise, the tool stops 6.0 mm (mean of 12 starts, "
+    "max 6.2; 5.8 mm from the start used here) from the target at K = 150 N/m — the gravity-model error over "
+    "the stiffness; the exact plant "
+    "gives 0.003 mm (benchmarks/duan_reproduction.py)",
+)
+def test_placement_on_the_mismatched_noisy_plant_meets_the_papers_1_86_mm(wam):
+    from impctl.duan.demonstrations import placement_unseen_starts
+    from impctl.sim.sensors import JointStateSensor
+
+    robot, _ = wam
+    start = placement_unseen_starts(np.random.default_rng(1))[0]
+    q0 = position_ik(robot, start, [0.0, 1.0, 0.0, 1.6])
+    ctx, ref = _context(robot, q0, 10.0)
+    ctrl = DuanUnified(ctx, demonstration={"kind": "placement"}, seed=0)
+    plant = Plant(robot.perturbed(mass_scale=1.05, com_offset_m=0.005, inertia_scale=1.1))
+    sim = Simulator(plant, joint_sensor=JointStateSensor(4, 4, 1e-4, 0.01))
+    tr = sim.run(ctrl, ref, q0, duration_s=10.0, rng=np.random.default_rng(0))
+    assert np.linalg.norm(tr.tool_position[-1] - ctrl.motion.target) <= 1.8565e-3
