@@ -428,3 +428,35 @@ def test_closed_loop_filtered_data_keep_the_raw_torques_for_validation(truth, no
     raw = np.sqrt(np.mean((val.tau_raw - pred) ** 2, axis=0))
     assert np.all(filt < 0.6 * sigma), filt
     assert np.all(raw > 0.95 * sigma) and np.all(raw < 1.3 * sigma), raw
+
+
+def test_friction_auto_chooses_on_a_hold_out_and_reports_the_choice(tmp_path):
+    # a Stribeck (exponential) truth: the automatic choice must leave the regressor's own
+    # viscous + Coulomb family for the exponential model, and say so in the summary
+    stribeck = {"kind": "exponential", "eta1": FRICTION.viscous.tolist(), "eta2": (1.6 * FRICTION.coulomb).tolist(),
+                "eta3": FRICTION.coulomb.tolist(), "eta4": 12.5, "smoothing_velocity": 0.001}
+    scenario = {
+        "name": "auto_friction",
+        "seed": 3,
+        "robot": {"name": "ur10", "armature_kgm2": ARMATURE.tolist()},
+        "plant": {"perturbation": {"mass_scale": 1.1}, "friction": stribeck},
+        "identification": {
+            "nominal": "roveda_table_ii",
+            "training": {"reference": {"kind": "sum_of_cosines", "table": "III", "phase": "random"},
+                         "duration_s": 40},
+            "validation": {"reference": {"kind": "sum_of_cosines", "table": "V", "phase": "random"},
+                           "duration_s": 10},
+            "data": {"source": "inverse_dynamics", "sample_rate_hz": 50},
+            "measurement": {"current_noise_a": 0.05, "k_t_nmpa": 12.7},
+            "model": {"armature": True, "method": "wls", "friction": "auto"},
+        },
+        "outputs": {"plots": False},
+    }
+    path = tmp_path / "s.yaml"
+    path.write_text(yaml.safe_dump(scenario))
+    summary = identify_from_source(path, tmp_path / "out")
+    sel = summary["friction_selection"]
+    assert sel["chosen"] == "exponential", sel
+    s = sel["scores"]
+    assert s["viscous_coulomb"]["validation_rms_nm"] > 1.5 * s["exponential"]["validation_rms_nm"]
+    assert summary["method"] == "exponential_nls" and summary["friction"]["kind"] == "exponential"

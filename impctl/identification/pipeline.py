@@ -448,6 +448,26 @@ def _run(
         prior=nominal_for_prior or nominal,
         regularization=float(model_cfg["regularization"]),
     )
+    selection = None
+    if kwargs["friction"] == "auto":
+        # automatic friction model: every candidate is fitted on the first 70 % of the training
+        # data and scored on the last 30 % (the validation data stay unseen by the choice)
+        from .selection import CANDIDATES, select_friction_model
+
+        cut = int(0.7 * train.n_samples)
+        # the family is chosen with the linear (W)LS fit; a structured final fit only refines it
+        sel_method = model_cfg["method"] if model_cfg["method"] in ("ols", "wls") else "wls"
+        cands = [c for c in CANDIDATES if c[1] != "exponential" or model_cfg["method"] in ("ols", "wls")]
+        progress(f"friction selection: {len(cands)} candidate models on a 70/30 split of the training data")
+        sel = select_friction_model(train.select(slice(0, cut)), train.select(slice(cut, None)), nominal,
+                                    armature=kwargs["armature"], method=sel_method, candidates=cands,
+                                    smoothing_velocity=kwargs["smoothing_velocity"])
+        label = next(c for c in cands if c[0] == sel.chosen)
+        kwargs["friction"], kwargs["offset"] = label[1], label[2]
+        selection = {"chosen": sel.chosen, "chosen_by_bic": sel.chosen_by_bic, "rule":
+                     "fewest parameters within 1 % of the lowest hold-out RMS (last 30 % of the training data)",
+                     "scores": sel.scores}
+        progress(f"friction selection: {sel.chosen} (BIC would pick {sel.chosen_by_bic})")
     # the regressor's kinematics come from the nominal model (same kinematics as the robot)
     progress(f"fit: {model_cfg['method']} on {train.n_samples} training samples")
     result = identify(train, nominal, method=model_cfg["method"], **kwargs)
@@ -467,7 +487,7 @@ def _run(
         if other == model_cfg["method"]:
             continue
         kw = dict(kwargs)
-        if model_cfg["friction"] == "exponential" and other not in ("ols", "wls"):
+        if kwargs["friction"] == "exponential" and other not in ("ols", "wls"):
             kw["friction"] = "viscous_coulomb"
         r_other = identify(train, nominal, method=other, **kw)
         comparisons[f"{r_other.method} (validation)"] = validation_metrics(val.tau, r_other.predict_data(val))
@@ -545,6 +565,7 @@ def _run(
         "training": tmet,
         "validation": vmet,
         "validation_raw_torques": vmet_raw,
+        "friction_selection": selection,
         "comparisons": comparisons,
         "friction": None if fr is None else friction_to_dict(fr),
         "noise_sigma_nm": noise_sigma,

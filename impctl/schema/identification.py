@@ -37,7 +37,7 @@ def _methods() -> tuple[str, ...]:
 def _friction_choices() -> tuple[str, ...]:
     from ..identification.least_squares import FRICTION_CHOICES
 
-    return FRICTION_CHOICES
+    return (*FRICTION_CHOICES, "auto")       # auto: chosen on a hold-out of the training data
 
 
 def _q_or_home(value: Any) -> Any:
