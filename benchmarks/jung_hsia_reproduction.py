@@ -111,9 +111,11 @@ def section_free():
     print(f"| {'compensator':50s} | status | RMS ‖v‖ m/s² | RMS ‖e‖ mm | none/this ‖v‖ | none/this ‖e‖ "
           "| learned by (s) |")
     print("|---|---|---|---|---|---|---|")
-    for label, r in rows:
+    for i, (label, r) in enumerate(rows):
+        learns = i > 0 and "frozen" not in label   # a learning time means nothing for none / frozen
+        learn = r["learn_s"] if learns and r["learn_s"] is not None else "-"
         print(f"| {label:50s} | {r['status']} | {r['v']:.4f} | {r['e_mm']:.3f} | {base['v'] / r['v']:.1f} | "
-              f"{base['e_mm'] / r['e_mm']:.1f} | {r['learn_s'] if r['learn_s'] is not None else '-'} |")
+              f"{base['e_mm'] / r['e_mm']:.1f} | {learn} |")
     nn = rows[1][1]
     ok = base["v"] / nn["v"] >= 5 and base["e_mm"] / nn["e_mm"] >= 5
     print(f"\nacceptance (NN literal >= 5x better in RMS ‖v‖ AND RMS ‖e‖ than none): {'PASS' if ok else 'FAIL'}")
