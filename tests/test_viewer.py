@@ -341,3 +341,23 @@ def test_planar_arm_is_seen_along_its_plane_normal_and_a_wall_across_it_is_a_ban
     geometry = surface["object"]["geometries"][0]
     dims = sorted([geometry["width"], geometry["height"], geometry["depth"]])
     assert dims[1] <= 0.05 < dims[2]  # thin (5 mm), a narrow band across the arm's plane, long along it
+
+
+def test_constant_joint_stiffness_is_drawn_at_the_tool(planar):
+    """#19: a controller with a joint-space target stiffness (Li & Ge's G_d, N·m/rad) and no
+    logged Cartesian stiffness gets ellipsoids of K_x = (J K_q⁻¹ Jᵀ)⁻¹ along the path."""
+    robot, traj, _ = planar
+    traj = dataclasses.replace(traj, info={k: v for k, v in traj.info.items() if k != "stiffness"})
+    bare = viewer.build_scene(robot, {"": traj}, environment=PLANE)
+    assert bare.trials[0].n_ellipsoids == 0 and any("logged no stiffness" in n for n in bare.notes)
+    Kq = np.array([8.0, 3.0])  # N·m/rad
+    scene = viewer.build_scene(robot, {"": traj}, environment=PLANE, joint_stiffness_nmprad=np.diag(Kq))
+    assert scene.trials[0].n_ellipsoids > 0 and not any("logged no stiffness" in n for n in scene.notes)
+    Kx = viewer._tool_stiffness_from_joints(robot, traj, np.diag(Kq))
+    i = len(traj) // 2
+    model, data = robot.model, robot.model.createData()
+    J = pin.computeFrameJacobian(model, data, traj.q[i], model.getFrameId(robot.tool_frame),
+                                 pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:2, :]  # x, y rows: the arm's plane
+    expected = np.linalg.inv(J @ np.diag(1.0 / Kq) @ J.T)
+    np.testing.assert_allclose(Kx[i][:2, :2], expected, rtol=1e-6)
+    assert Kx[i][2, 2] > 1e6 * np.abs(expected).max()  # out of the plane: no compliance (flat ellipsoid)

@@ -215,6 +215,12 @@ class _LiGeBase(Controller):
         self._first = True
         self._info: dict = {}
 
+    @property
+    def target_joint_stiffness_nmprad(self) -> np.ndarray:
+        """G_d of the target impedance (7) as a diagonal matrix (N·m/rad); read by the viewer,
+        which draws it as the stiffness seen at the tool."""
+        return np.diag(self.gd)
+
     # --- desired joint motion --------------------------------------------------------------------
     def _task_jacobian(self, q: np.ndarray) -> np.ndarray:
         pin.computeJointJacobians(self.kin_model, self.kin_data, q)

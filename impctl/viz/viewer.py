@@ -139,8 +139,38 @@ def _node_name(key: str) -> str:
     return f"{TRIALS_NODE}/{name}"
 
 
-def _stiffness_series(traj: Trajectory) -> tuple[np.ndarray | None, str]:
-    """(N, 3, 3) or (N, 2, 2) translational stiffness (N/m) from info["stiffness"], or None and why."""
+def _tool_stiffness_from_joints(robot: RobotModel, traj: Trajectory, joint_stiffness) -> np.ndarray:
+    """(N, 3, 3) translational stiffness at the tool (N/m) of a joint stiffness K_q (N·m/rad).
+
+    The compliance maps through the tool Jacobian: C_x = J_v K_q⁻¹ J_vᵀ (m/N), K_x = C_x⁻¹. Along
+    a direction the arm cannot move (a planar arm's normal) C_x is 0: a tiny regularisation
+    (1e-9 of its trace) makes K_x very stiff there, i.e. a flat ellipsoid in the arm's plane.
+    """
+    import pinocchio as pin
+
+    Kq = np.asarray(joint_stiffness, dtype=float)
+    Kq = np.diag(Kq) if Kq.ndim == 1 else Kq
+    Cq = np.linalg.inv(Kq)
+    model, data = robot.model, robot.create_data()
+    frame = robot.frame_id(traj.metadata.get("tool_frame") or robot.tool_frame)
+    out = np.full((len(traj), 3, 3), np.nan)
+    for i, q in enumerate(np.asarray(traj.q, dtype=float)):
+        if not np.all(np.isfinite(q)):
+            continue
+        Jv = pin.computeFrameJacobian(model, data, q, frame, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3]
+        C = Jv @ Cq @ Jv.T
+        C = 0.5 * (C + C.T) + 1e-9 * max(float(np.trace(C)), 1e-12) * np.eye(3)
+        out[i] = np.linalg.inv(C)
+    return 0.5 * (out + np.transpose(out, (0, 2, 1)))
+
+
+def _stiffness_series(traj: Trajectory, robot: RobotModel | None = None,
+                      joint_stiffness=None) -> tuple[np.ndarray | None, str]:
+    """(N, 3, 3) or (N, 2, 2) translational stiffness (N/m) from info["stiffness"] — or, for a
+    controller with a constant joint-space target stiffness (``joint_stiffness``, N·m/rad, e.g.
+    Li & Ge's G_d), that stiffness seen at the tool along the path — or None and why."""
+    if "stiffness" not in traj.info and joint_stiffness is not None and robot is not None:
+        return _tool_stiffness_from_joints(robot, traj, joint_stiffness), ""
     if "stiffness" not in traj.info:
         return None, "the controller logged no stiffness (info key 'stiffness'): no ellipsoids drawn"
     K = np.asarray(traj.info["stiffness"], dtype=float)
@@ -243,13 +273,15 @@ def _clip(path: str, fps: float, tracks: list[dict]) -> dict:
 
 def build_scene(robot: RobotModel, trajectories: dict[str, Trajectory], *, environment: dict | None = None,
                 fps: float = 30.0, n_ellipsoids: int = 10, max_path_points: int = 400,
-                labels: dict[str, str] | None = None) -> ViewerScene:
+                labels: dict[str, str] | None = None, joint_stiffness_nmprad=None) -> ViewerScene:
     """Record the meshcat scene for ``trajectories`` (keyed like ``"trial_001"``, or ``""``).
 
     The last key is the trial selected when the page opens. ``labels`` optionally renames
     trials on the page (e.g. ``{"trial_012": "trial 12 (best)"}``). ``environment`` is the
     resolved scenario's ``environment`` section (kind ``free``, ``plane``, ``moving_plane``
-    with ``point_m`` and ``normal``). Raises :class:`ImpctlError` for an empty or
+    with ``point_m`` and ``normal``). ``joint_stiffness_nmprad`` ((n,) or (n, n), N·m/rad): a
+    controller's constant joint-space target stiffness, drawn as ellipsoids at the tool when the
+    trajectories log no Cartesian ``stiffness``. Raises :class:`ImpctlError` for an empty or
     inconsistent input.
     """
     import pinocchio as pin
@@ -328,7 +360,10 @@ def build_scene(robot: RobotModel, trajectories: dict[str, Trajectory], *, envir
     force_scale = shapes.nice_number(arrow_target_m / max_force) if max_force > 1e-6 else 0.001
     min_force_n = max(1e-3, 0.02 * max_force)
 
-    stiff = {k: _stiffness_series(t) for k, t in trajectories.items()}
+    stiff = {k: _stiffness_series(t, robot, joint_stiffness_nmprad) for k, t in trajectories.items()}
+    if joint_stiffness_nmprad is not None and any(K is not None for K, _ in stiff.values()):
+        notes.append("ellipsoids: the controller's constant joint target stiffness K_q seen at the tool, "
+                     "K = (J K_q⁻¹ Jᵀ)⁻¹ (N/m), along the path")
     stacks = [K for K, _ in stiff.values() if K is not None]
     ell_scale = None
     if stacks and n_ellipsoids:
@@ -750,7 +785,8 @@ def scene_html(scene: ViewerScene, title: str = "", *, compress: bool = True) ->
 
 def write_viewer_html(out_path: Path, robot: RobotModel, trajectories: dict[str, Trajectory], *,
                       environment: dict | None = None, title: str = "", labels: dict[str, str] | None = None,
-                      fps: float = 30.0, n_ellipsoids: int = 10, compress: bool = True) -> Path:
+                      fps: float = 30.0, n_ellipsoids: int = 10, compress: bool = True,
+                      joint_stiffness_nmprad=None) -> Path:
     """Write the self-contained viewer page to ``out_path`` atomically; returns the path.
 
     trajectories: keyed like ``"trial_001"`` (the caller picks e.g. the first, best and last
@@ -758,6 +794,7 @@ def write_viewer_html(out_path: Path, robot: RobotModel, trajectories: dict[str,
     first. See :func:`build_scene` for ``environment`` and ``labels``.
     """
     scene = build_scene(robot, trajectories, environment=environment, fps=fps, n_ellipsoids=n_ellipsoids,
+                        joint_stiffness_nmprad=joint_stiffness_nmprad,
                         labels=labels)
     out_path = Path(out_path)
     atomic_write_text(out_path, scene_html(scene, title, compress=compress))
