@@ -30,7 +30,14 @@ from .references import Reference, reference_from_config
 from .schema import Scenario
 from .schema.sections import ENVIRONMENT_KINDS, Perturbation, Plant, Robot
 from .schema.types import FrozenDict, describe, thaw
-from .sim.contact import ForcePulses, FreeSpace, MassSpringDamperPlane, SpringDamperPlane, VaryingStiffnessPlane
+from .sim.contact import (
+    ForcePulses,
+    FreeSpace,
+    HuntCrossleyPlane,
+    MassSpringDamperPlane,
+    SpringDamperPlane,
+    VaryingStiffnessPlane,
+)
 from .sim.plant import Plant as PlantModel
 from .sim.sensors import ForceTorqueSensor, JointStateSensor
 from .sim.simulator import Simulator
@@ -185,6 +192,8 @@ def environment_model(env: Any, tool0: np.ndarray) -> Any:
     point = np.asarray(env.point_m) if env.point_m is not None else tool0 + np.asarray(env.point_offset_m)
     normal = list(env.normal)
     if kind == "plane":
+        if env.contact_model == "hunt_crossley":
+            return HuntCrossleyPlane(env.stiffness_npm, env.hc_damping_spm, point, normal, exponent=env.exponent)
         return SpringDamperPlane(env.stiffness_npm, env.damping_nspm, point, normal)
     if kind == "varying_plane":
         return VaryingStiffnessPlane(list(env.stiffness_npm), list(env.boundaries_m), list(env.along),

@@ -120,3 +120,25 @@ def test_hunt_crossley_checks_its_parameters():
         HuntCrossleyPlane(1e4, 1.0, [0, 0, 0], [0, 0, 1], exponent=0.5)
     with pytest.raises(ImpctlError, match="damping λ must be >= 0"):
         HuntCrossleyPlane(1e4, -1.0, [0, 0, 0], [0, 0, 1])
+
+
+def test_scenario_plane_with_hunt_crossley_contact(tmp_path):
+    import yaml
+
+    from impctl.build import build
+    from impctl.exceptions import ScenarioError
+    from impctl.loading import load_scenario
+
+    doc = yaml.safe_load((__import__("pathlib").Path(__file__).resolve().parents[1] / "scenarios" /
+                          "quickstart.yaml").read_text())
+    doc["environment"] = {"kind": "plane", "stiffness_npm": 2e5, "contact_model": "hunt_crossley",
+                          "exponent": 1.5, "hc_damping_spm": 0.3, "point_offset_m": [0, 0, -0.03],
+                          "normal": [0, 0, 1]}
+    path = tmp_path / "hc.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    env = build(load_scenario(path)).simulator.environment
+    assert isinstance(env, HuntCrossleyPlane) and env.exponent == 1.5 and env.damping == 0.3
+    doc["environment"]["damping_nspm"] = 20.0
+    path.write_text(yaml.safe_dump(doc))
+    with pytest.raises(ScenarioError, match="hc_damping_spm"):
+        build(load_scenario(path))

@@ -227,11 +227,29 @@ class _Surface(Section):
 
 
 class Plane(_Surface):
-    """A unilateral spring-damper surface (pushes, never pulls)."""
+    """A unilateral surface (pushes, never pulls): Kelvin–Voigt f = K δ + D δ̇ (``contact_model:
+    kelvin_voigt``), or Hunt–Crossley f = K δⁿ (1 + λ δ̇) with no force jump at impact
+    (``hunt_crossley``: ``stiffness_npm`` is then K in N/mⁿ, ``exponent`` n, ``hc_damping_spm`` λ
+    in s/m; ``damping_nspm`` must stay 0)."""
 
     kind: Literal["plane"] = "plane"
     stiffness_npm: PositiveFloat
     damping_nspm: NonNegFloat = 0.0
+    contact_model: Literal["kelvin_voigt", "hunt_crossley"] = "kelvin_voigt"
+    exponent: PositiveFloat = 1.5
+    hc_damping_spm: NonNegFloat = 0.0
+
+    @model_validator(mode="after")
+    def _contact_model(self) -> Plane:
+        if self.contact_model == "hunt_crossley":
+            if self.damping_nspm != 0.0:
+                raise fail("Hunt–Crossley damping is hc_damping_spm (λ, s/m); leave damping_nspm at 0",
+                           subpath=("damping_nspm",))
+            if self.exponent < 1.0:
+                raise fail(f"expected >= 1, got {self.exponent}", subpath=("exponent",))
+        elif self.hc_damping_spm != 0.0 or self.exponent != 1.5:
+            raise fail("exponent and hc_damping_spm need contact_model: hunt_crossley", subpath=("contact_model",))
+        return self
 
 
 class VaryingPlane(_Surface):
