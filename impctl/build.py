@@ -26,7 +26,7 @@ from .friction import FrictionModel, friction_from_config
 from .learning.base import LearnerContext
 from .learning.runner import StopRule
 from .model import Payload, RobotModel, load_robot
-from .references import Reference, reference_from_config
+from .references import REFERENCE_KINDS, Reference, reference_from_config
 from .schema import Scenario
 from .schema.sections import ENVIRONMENT_KINDS, Perturbation, Plant, Robot
 from .schema.types import FrozenDict, describe, thaw
@@ -227,7 +227,9 @@ def reference_model(w: _Where, cfg: Mapping[str, Any], q0: np.ndarray, tool0: np
             w.fail("reference.offset", f"expected {start.size} values like reference.start, got {offset_arr.size}")
         params["goal"] = start + offset_arr
     try:
-        return reference_from_config(cfg["kind"], **params)
+        if cfg["kind"] in REFERENCE_KINDS:
+            return reference_from_config(cfg["kind"], **params)
+        return registry.lookup("reference", cfg["kind"])(**params)  # a third-party kind (entry point)
     except (ImpctlError, TypeError, ValueError) as exc:
         w.fail("reference", str(exc))
 
@@ -255,10 +257,10 @@ class _Parts:
     plant_friction: FrictionModel | None
     torque_limits: np.ndarray | None
     reference: Reference
-    controller_cls: type
+    controller_cls: Any
     controller_context: ControllerContext
     controller_model: RobotModel | None
-    learner_cls: type | None
+    learner_cls: Any
     learner_context: LearnerContext | None
 
 
@@ -325,6 +327,7 @@ def _parts(scenario: Scenario) -> _Parts:
     lctx = None
     if scenario.learner is not None:
         lcls = registry.lookup("learner", scenario.learner.type)
+        _check_contract(w, lcls, scenario.learner.type, cls, ctrl.type)
         lctx = LearnerContext(
             model=ctrl_model,
             control_dt_s=sim.control_dt_s,
@@ -338,6 +341,19 @@ def _parts(scenario: Scenario) -> _Parts:
         )
     return _Parts(robot, q0, v0, tool0, plant_robot, plant_friction, limits, reference, cls, context, ctrl_model,
                   lcls, lctx)
+
+
+def _check_contract(w: _Where, lcls: type, lname: str, ccls: type, cname: str) -> None:
+    """The learner's contract with the controller (``Learner.requires``, ``Learner.needs_logged``)."""
+    missing = [p.__name__ for p in getattr(lcls, "requires", ()) if not issubclass(ccls, p)]
+    if missing:
+        w.fail("learner.type", f"learner {lname!r} needs a controller that is {', '.join(missing)} "
+                               f"(impctl.controllers.base); controller {cname!r} is not")
+    roles = {entry.role for entry in getattr(ccls, "logged", ())}
+    absent = [r for r in getattr(lcls, "needs_logged", ()) if r not in roles]
+    if absent:
+        w.fail("learner.type", f"learner {lname!r} needs a controller that logs {', '.join(absent)} "
+                               f"(impctl.logged); controller {cname!r} does not")
 
 
 def _component_errors(w: _Where, cls: type, path: str, call: Any) -> Any:

@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import logged
 from . import metrics as M
 from ._version import __version__
 from .build import Experiment, build, make_stop_rule
@@ -44,8 +45,9 @@ def trial_metrics(traj: Trajectory, task: dict, torque_limit_nm: np.ndarray | No
     if torque_limit_nm is not None:
         out["saturation_fraction"] = saturation_fraction(traj.tau, torque_limit_nm)
     if traj.reference_space == "cartesian":
-        # a controller that generates its own desired path (Duan's learned DS) logs it
-        desired = traj.info.get("desired_position", traj.desired_position)
+        # a controller that generates its own desired path (Duan's learned DS) declares it
+        own = logged.find(traj, logged.DESIRED_TOOL_POSITION)
+        desired = own if own is not None else traj.desired_position
         track = M.position_tracking(desired, traj.tool_position)
         out["position_error_rms_m"], out["position_error_max_m"] = track["rms"], track["max"]
     else:

@@ -46,7 +46,7 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from numbers import Real
-from typing import Any, ClassVar, TypeVar
+from typing import TYPE_CHECKING, Any, ClassVar, TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -95,7 +95,7 @@ def _check_n_joints(n: object, where: str) -> int:
     return int(n)
 
 
-def _param_array(owner: str, name: str, value: object, n: int | None, first: str | None,
+def _param_array(owner: str, name: str, value: Any, n: int | None, first: str | None,
                  nonnegative: bool) -> FloatArray:
     """Convert one per-joint parameter to a read-only float array of shape (n,), or raise."""
     if np.ndim(value) == 0:
@@ -390,6 +390,9 @@ class ViscousCoulomb(FrictionModel):
     _param_fields: ClassVar[tuple[str, ...]] = ("viscous", "coulomb", "offset")
     _param_units: ClassVar[tuple[str, ...]] = (_UNIT_VISCOUS, _UNIT_TORQUE, _UNIT_TORQUE)
     _required: ClassVar[tuple[str, ...]] = ("viscous", "coulomb")
+    if TYPE_CHECKING:  # derived in __post_init__, not constructor arguments
+        _inv_vs: float = dataclasses.field(init=False)
+        _has_offset: bool = dataclasses.field(init=False)
     _option_fields: ClassVar[tuple[str, ...]] = ("smoothing_velocity",)
     _nonnegative: ClassVar[frozenset[str]] = frozenset({"viscous", "coulomb"})
     _zero_default: ClassVar[frozenset[str]] = frozenset({"offset"})
@@ -415,7 +418,7 @@ class ViscousCoulomb(FrictionModel):
     def _eval(self, v: FloatArray) -> FloatArray:
         h = self.viscous * v
         h += self.coulomb * np.tanh(v * self._inv_vs)
-        if self._has_offset:
+        if self._has_offset and self.offset is not None:
             h += self.offset
         return h
 
@@ -464,6 +467,11 @@ class Exponential(FrictionModel):
     eta4: FloatArray
     smoothing_velocity: float = 1e-2
     literal_eq25: bool = False
+
+    if TYPE_CHECKING:  # derived in __post_init__, not constructor arguments
+        _inv_vs: float = dataclasses.field(init=False)
+        _neg_eta4: FloatArray = dataclasses.field(init=False)
+        _excess: FloatArray = dataclasses.field(init=False)
 
     kind: ClassVar[str] = "exponential"
     linear: ClassVar[bool] = False

@@ -85,7 +85,7 @@ class RobotModel:
     urdf_path: Path | None = None
     package_dirs: tuple[str, ...] = ()
     tool_frame: str = ""
-    q_home: np.ndarray = field(default=None)  # type: ignore[assignment]
+    q_home: np.ndarray = field(default=None)  # type: ignore[assignment,arg-type]  # None: pin.neutral
     locked_joints: tuple[str, ...] = ()
 
     def __post_init__(self):
@@ -314,7 +314,7 @@ def load_robot(
         spec = EXAMPLE_ROBOTS[name_or_path]
         share = example_robot_data_share()
         urdf = share / "example-robot-data" / "robots" / spec.urdf
-        package_dirs = (str(share),)
+        package_dirs: tuple[str, ...] = (str(share),)
         default_frame, locked, q_home, name = spec.tool_frame, spec.locked_joints, spec.q_home, name_or_path
     elif name_or_path in bundled:
         urdf = bundled[name_or_path]
@@ -348,7 +348,7 @@ def load_robot(
         urdf_path=urdf,
         package_dirs=package_dirs,
         tool_frame=default_frame,
-        q_home=np.array(q_home) if q_home is not None else None,
+        q_home=np.array(q_home) if q_home is not None else None,  # type: ignore[arg-type]  # None: pin.neutral
         locked_joints=locked,
     )
     if tool_frame is not None:

@@ -149,7 +149,7 @@ def save_trajectories(path: Path, trajectories: dict[str, Trajectory] | Trajecto
             arrays.update(traj.to_arrays(prefix=f"{name}/"))
         arrays["trials"] = np.array(list(trajectories))
     buf = io.BytesIO()
-    np.savez_compressed(buf, **arrays)
+    np.savez_compressed(buf, **arrays)  # type: ignore[arg-type]  # numpy's stub types **kwds as allow_pickle
     atomic_write_bytes(path, buf.getvalue())
 
 

@@ -65,7 +65,7 @@ def trial_labels(summary: dict, keys) -> dict[str, str]:
         tags = [name for name, value in (("first", first), ("best", best), ("last", last)) if value == k]
         labels[key] = f"trial {k}" + (f" ({', '.join(tags)})" if tags else "")
         value = records.get(k, {}).get(stop_metric) if stop_metric else None
-        if isinstance(value, (int, float)) and not isinstance(value, bool):
+        if stop_metric and isinstance(value, (int, float)) and not isinstance(value, bool):
             labels[key] += f", {stop_metric} = {with_unit(stop_metric, value)}"
     return labels
 

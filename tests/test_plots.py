@@ -8,7 +8,9 @@ import numpy as np
 import pytest
 from PIL import Image
 
+from impctl import logged
 from impctl.exceptions import ImpctlError
+from impctl.logged import Logged, declarations
 from impctl.trajectory import Trajectory
 from impctl.viz import plots
 
@@ -33,8 +35,17 @@ def make_traj(k: int, *, force=True, info=None, space="cartesian") -> Trajectory
         desired_acceleration=np.zeros((N, 3 if space == "cartesian" else nq)),
         wrench_measured=wrench, wrench_true=wrench, tool_position=actual,
         tool_rotation=np.tile(np.eye(3), (N, 1, 1)), env_state=np.zeros((N, 0)),
-        info=info or {}, metadata={"reference_space": space},
+        info=info or {}, metadata={"reference_space": space, "logged": _declared(info or {})},
     )
+
+
+# what a controller declares for these keys (impctl.logged): the plots look quantities up by role
+_ROLE_OF = {"stiffness": logged.STIFFNESS, "damping": logged.DAMPING, "gamma_max_eig": logged.GAMMA_MAX_EIG,
+            "impedance_error": logged.IMPEDANCE_ERROR, "position_error": logged.TASK_POSITION_ERROR}
+
+
+def _declared(info: dict) -> list[dict]:
+    return declarations(Logged(key, np.shape(v)[1:], "-", role=_ROLE_OF.get(key)) for key, v in info.items())
 
 
 SUMMARY = {"status": "ok", "scenario": {"task": {"force_target_n": 10.0, "force_axis": [0, 0, 1]}},

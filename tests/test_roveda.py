@@ -29,6 +29,7 @@ from impctl.learning.roveda import (
     table_iv_exponential_params,
 )
 from impctl.learning.runner import StopRule, run_trials
+from impctl.logged import declarations
 from impctl.model import load_robot
 from impctl.references import ConstantReference, CycloidalReference
 from impctl.registry import lookup
@@ -78,8 +79,10 @@ def _fake_trajectory(E, *, status="ok", v=None, mapped=None):
     info = {"friction_error_torque": E}
     if mapped is not None:
         info["friction_residual_torque"] = np.asarray(mapped, float)
+    # what the simulator records for this controller: its declared logged quantities (impctl.logged)
+    logged = declarations(RovedaFrictionImpedance.logged)
     return SimpleNamespace(info=info, status=status, message="", v=np.zeros_like(E) if v is None else v,
-                           t=np.arange(len(E)) * DT, metadata={"control_dt_s": DT})
+                           t=np.arange(len(E)) * DT, metadata={"control_dt_s": DT, "logged": logged})
 
 
 # ---------------------------------------------------------------------------------------- models
@@ -406,7 +409,12 @@ def test_coupled_damping_ratio_without_oscillation():
 
 
 class _GainSink:
+    """Satisfies impctl.controllers.base.TracksForce."""
+
     target_force = 10.0
+
+    def target_force_n(self):
+        return self.target_force
 
     def set_force_tracking_gains(self, gp, xi):
         self.gains = (gp, xi)
@@ -415,7 +423,8 @@ class _GainSink:
 def _force_trajectory(t, f, i0=0):
     in_contact = (np.arange(len(t)) >= i0).astype(float)
     return SimpleNamespace(t=t, info={"contact_force": f, "in_contact": in_contact}, status="ok", message="",
-                           metadata={"control_dt_s": DT})
+                           metadata={"control_dt_s": DT,
+                                     "logged": declarations(RovedaForceTrackingImpedance.logged)})
 
 
 def test_force_tracking_learner_updates_17_18_22_23_and_exits_by_remark_3():

@@ -207,6 +207,7 @@ class OSELM(ELM):
         if H.shape[0] == 0:
             return self
         if self.recursion == "qr":
+            assert self._R is not None and self._z is not None  # set by the initial batch
             Q, self._R = np.linalg.qr(np.vstack([self._R, H]))
             self._z = Q.T @ np.vstack([self._z, O])
             self.beta = solve_triangular(self._R, self._z)

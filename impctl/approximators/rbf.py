@@ -153,6 +153,7 @@ class GLMatrixRBF:
         if len(shape) not in (1, 2) or any(s < 1 for s in shape):
             raise ImpctlError(f"GLMatrixRBF: shape must be (r,) or (r, c) with positive sizes, got {shape}")
         self.shape = shape
+        self.shared: GaussianRBF | None
         if isinstance(bases, GaussianRBF):
             self.shared = bases
             grid = np.empty(shape, dtype=object)

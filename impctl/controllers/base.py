@@ -16,12 +16,15 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
-from typing import Any, ClassVar, NamedTuple
+from typing import Any, ClassVar, NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 
+from ..exceptions import InvalidGains
 from ..kinematics import KinematicsOnlyModel
+from ..logged import Logged
 from ..model import RobotModel
+from ..references import Reference
 
 
 class Command(NamedTuple):
@@ -48,10 +51,10 @@ class ControllerContext:
     """
 
     model: RobotModel | None
-    friction: object | None
+    friction: Any | None
     control_dt_s: float
     tool_frame: str
-    reference: object
+    reference: Reference
     duration_s: float
     n_steps: int
     nq: int
@@ -60,6 +63,13 @@ class ControllerContext:
     kinematics: KinematicsOnlyModel | None = None
     rng: np.random.Generator | None = None
 
+    def granted_model(self) -> RobotModel:
+        """The granted model; InvalidGains when none was granted (``controller.model: none``)."""
+        if self.model is None:
+            raise InvalidGains("this controller needs a granted model (controller.model: nominal, perturbed or "
+                               "identified:PATH); it was granted none")
+        return self.model
+
     def __post_init__(self) -> None:
         if isinstance(self.kinematics, RobotModel):
             # grants by construction: the kinematics never carry the inertias
@@ -67,10 +77,15 @@ class ControllerContext:
 
 
 class Controller(ABC):
-    """Base class. Subclasses set ``reference_space`` ("joint" or "cartesian") and ``requires_model``."""
+    """Base class. Subclasses set ``reference_space`` ("joint" or "cartesian"), ``requires_model``
+    and ``logged``: every key of the ``info`` dict (and of :meth:`constant_info`) declared once
+    with its shape, unit and role (:class:`~impctl.logged.Logged`); the metrics, plots, viewer and
+    learners read quantities by their role, never by a controller's key names."""
 
     reference_space: ClassVar[str] = "joint"
     requires_model: ClassVar[bool] = True
+    logged: ClassVar[tuple[Logged, ...]] = ()
+    registered_name: ClassVar[str]  # set by impctl.registry.register
 
     def __init__(self, context: ControllerContext):
         self.context = context
@@ -102,3 +117,48 @@ class Controller(ABC):
     def trial_parameters(self) -> dict:
         """Parameters a learner may read between trials (logged in summary.json)."""
         return {}
+
+
+# --- contracts between controllers and learners ---------------------------------------------------
+# A learner names the protocols its controller must satisfy (``Learner.requires``); the scenario
+# builder checks them before anything runs, and the learner calls the hooks without hasattr.
+
+
+@runtime_checkable
+class AcceptsFeedforward(Protocol):
+    """A controller that adds a learned joint-torque feed-forward profile (the ILC learners)."""
+
+    def set_feedforward(self, tau_ff: np.ndarray | None) -> None:
+        """τ_ff for the next trial, shape (n_steps, nv) N·m on the control grid; None removes it."""
+        ...
+
+
+@runtime_checkable
+class AcceptsFriction(Protocol):
+    """A controller that compensates a friction model given between trials (Roveda's friction learners)."""
+
+    def set_friction(self, friction: Any) -> None:
+        """The friction model to compensate from the next trial on (``torque(v)`` N·m), or None."""
+        ...
+
+
+@runtime_checkable
+class TracksForce(Protocol):
+    """A controller whose force-tracking gains a learner tunes (Roveda's force-tracking learner)."""
+
+    def set_force_tracking_gains(self, force_gain: float, additional_damping_ratio: float) -> None:
+        """G_p (dimensionless) and ξ (dimensionless) for the next trial."""
+        ...
+
+    def target_force_n(self) -> float:
+        """The force set-point f^d (N) the controller tracks."""
+        ...
+
+
+@runtime_checkable
+class ReportsTrialParameters(Protocol):
+    """A controller whose per-trial parameters are recorded (summary.json ``controller``)."""
+
+    def trial_parameters(self) -> dict:
+        """JSON-serialisable parameters of the trial just run."""
+        ...

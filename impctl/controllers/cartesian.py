@@ -34,12 +34,15 @@ Logged ``pose_error`` is Δx = [p − p_d; e_R] (Roveda's sign), not the e = x_d
 
 from __future__ import annotations
 
+from typing import Any, ClassVar
+
 import numpy as np
 import pinocchio as pin
 from scipy.linalg.lapack import dposv as _dposv
 
 from ..dynamics import RobotDynamics
 from ..exceptions import InvalidGains
+from ..logged import DAMPING, STIFFNESS, Logged
 from .base import Command, Controller, ControllerContext
 from .gains import impedance_matrices
 
@@ -71,6 +74,13 @@ class CartesianImpedance(Controller):
 
     reference_space = "cartesian"
     requires_model = True
+    logged: ClassVar[tuple[Logged, ...]] = (
+        Logged("stiffness", ("xyz", "xyz"), "N/m", "translational stiffness K over the selected x/y/z axes",
+               role=STIFFNESS, constant=True),
+        Logged("damping", ("xyz", "xyz"), "N·s/m", "translational damping D over the selected x/y/z axes",
+               role=DAMPING, constant=True),
+        Logged("pose_error", (6,), "m, rad", "[position; orientation] error, desired − actual (world axes)"),
+    )
 
     def __init__(
         self,
@@ -103,9 +113,9 @@ class CartesianImpedance(Controller):
         self.MinvD = self.Minv @ self.D
         self.MinvK = self.Minv @ self.K
         self.lam2 = _nonneg(damping_lambda, "damping_lambda") ** 2
-        self.dyn = RobotDynamics(context.model)
+        self.dyn = RobotDynamics(context.granted_model())
         self.model, self.data = self.dyn.model, self.dyn.data
-        self.fid = context.model.frame_id(context.tool_frame)
+        self.fid = context.granted_model().frame_id(context.tool_frame)
         self.nv = context.nv
         self.redundant = self.nv > m
         self.kn = _nonneg(nullspace_stiffness, "nullspace_stiffness")
@@ -147,7 +157,7 @@ class CartesianImpedance(Controller):
         self._zero_nv = np.zeros(self.nv)
         self._lam2_eye = self.lam2 * np.eye(m)
         self._full = m == 6
-        self._info = {}
+        self._info: dict[str, Any] = {}
         # translational blocks over the selected x/y/z axes (logged for the viewer's ellipsoids)
         lin = [i for i, r in enumerate(self.rows) if r < 3]
         self._K_xyz = self.K[np.ix_(lin, lin)].copy()

@@ -51,6 +51,8 @@ Deviations from the paper, on purpose:
 from __future__ import annotations
 
 import inspect
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -68,11 +70,12 @@ from ..duan.variable_impedance import (
     learn_impedance_profile,
 )
 from ..exceptions import InvalidGains, ScenarioError
+from ..logged import DAMPING, DESIRED_TOOL_POSITION, GAMMA_MAX_EIG, STIFFNESS, TASK_POSITION_ERROR, Logged
 from .base import Command, Controller, ControllerContext
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
-_DEMO_KINDS = {
+_DEMO_KINDS: dict[str, Callable[..., Any]] = {
     "doll_box": demo_mod.doll_box_teacher,
     "placement": demo_mod.placement_teacher,
     "file": demo_mod.load_demonstrations,
@@ -176,6 +179,16 @@ class DuanUnified(Controller):
 
     reference_space = "cartesian"
     requires_model = True
+    logged = (
+        Logged("desired_position", (3,), "m", "x_d, the learned DS's own desired tool path (world)",
+               role=DESIRED_TOOL_POSITION),
+        Logged("desired_velocity", (3,), "m/s", "ẋ_d = f(x_d)"),
+        Logged("position_error", (3,), "m", "x_d − x", role=TASK_POSITION_ERROR),
+        Logged("force_command", (3,), "N", "F of eq. (4)"),
+        Logged("stiffness", (3, 3), "N/m", "K(t) learned from the force covariance (eq. (16))", role=STIFFNESS),
+        Logged("damping", (3, 3), "N·s/m", "B(t) = γ √K (eq. (20))", role=DAMPING),
+        Logged("gamma_max_eig", (), "N/(m·s)", "largest eigenvalue of Γ (eq. (28))", role=GAMMA_MAX_EIG),
+    )
 
     def __init__(self, context: ControllerContext, demonstration: dict | None = None, seed: int | None = None,
                  hidden_nodes: int = 150, chunk_size: int = 100, ridge: float = 1e-4, weight_scale: float = 2.0,
@@ -191,13 +204,13 @@ class DuanUnified(Controller):
         _check_options(context, stabilization, on_unstable, inertia_term, start, nullspace_damping_nms,
                        nullspace_projection)
         # randomness: the explicit seed if given, else the scenario's seeded generator
-        ctx_rng = getattr(context, "rng", None)
+        ctx_rng = context.rng
         if seed is None and ctx_rng is None:
             # an unseeded draw would make the teacher, the ELM weights and so the stability check
             # differ from run to run
             raise InvalidGains("duan_unified draws random numbers (teacher noise, ELM weights): give "
                                "controller.params.seed or a seeded ControllerContext.rng")
-        rng = np.random.default_rng(seed) if seed is not None else ctx_rng
+        rng = np.random.default_rng(seed) if seed is not None or ctx_rng is None else ctx_rng
         teacher_rng, motion_rng = rng.spawn(2)
 
         # 1. demonstrations
@@ -219,9 +232,10 @@ class DuanUnified(Controller):
         self.M = self.profile.inertia
         self.inertia_term = inertia_term
         # 5. robot side
-        self.model = context.model.model
-        self.data = context.model.create_data()
-        self.fid = context.model.frame_id(context.tool_frame)
+        granted = context.granted_model()
+        self.model = granted.model
+        self.data = granted.create_data()
+        self.fid = granted.frame_id(context.tool_frame)
         self.nv = context.nv
         self.dn = float(nullspace_damping_nms)
         self.dynamic_null = nullspace_projection == "dynamic"

@@ -11,6 +11,7 @@ import pinocchio as pin
 
 from ..dynamics import RobotDynamics
 from ..exceptions import InvalidGains
+from ..logged import TASK_POSITION_ERROR, Logged
 from .base import Command, Controller, ControllerContext
 from .gains import gain_matrix, impedance_matrices
 
@@ -21,6 +22,7 @@ class _FeedforwardMixin:
     """A time-indexed feed-forward torque τ_ff[k] (n_steps, nv), N·m, added to the command."""
 
     feedforward: np.ndarray | None = None
+    context: ControllerContext
 
     def set_feedforward(self, tau_ff: np.ndarray | None) -> None:
         if tau_ff is not None:
@@ -46,6 +48,7 @@ class GravityCompensatedPD(_FeedforwardMixin, Controller):
 
     reference_space = "joint"
     requires_model = False
+    logged = (Logged("joint_error", ("nv",), "rad", "q_d − q (measured)", role=TASK_POSITION_ERROR),)
 
     def __init__(self, context: ControllerContext, kp, kd):
         super().__init__(context)
@@ -78,6 +81,7 @@ class JointImpedance(_FeedforwardMixin, Controller):
 
     reference_space = "joint"
     requires_model = True
+    logged = (Logged("joint_error", ("nv",), "rad", "q_d − q (measured)", role=TASK_POSITION_ERROR),)
 
     def __init__(
         self,
@@ -94,8 +98,8 @@ class JointImpedance(_FeedforwardMixin, Controller):
         self.Md_inv = np.linalg.inv(self.Md)
         self.Md_inv_Dd = self.Md_inv @ self.Dd
         self.Md_inv_Kd = self.Md_inv @ self.Kd
-        self.dyn = RobotDynamics(context.model)
-        self.frame_id = context.model.frame_id(context.tool_frame)
+        self.dyn = RobotDynamics(context.granted_model())
+        self.frame_id = context.granted_model().frame_id(context.tool_frame)
         self.force_feedback = force_feedback
         self.feedforward = None
 

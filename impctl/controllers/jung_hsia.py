@@ -104,6 +104,17 @@ from scipy.linalg.lapack import dposv as _dposv
 from ..approximators.mlp import TwoLayerMLP
 from ..dynamics import RobotDynamics
 from ..exceptions import ImpctlError, InvalidGains, SimulationDiverged
+from ..logged import (
+    CONTACT_FORCE,
+    DAMPING,
+    ENVIRONMENT_STIFFNESS_ESTIMATE,
+    IN_CONTACT,
+    NN_OUTPUT,
+    STIFFNESS,
+    TASK_POSITION_ERROR,
+    TRAINING_SIGNAL,
+    Logged,
+)
 from .base import Command, Controller, ControllerContext
 from .gains import impedance_matrices
 
@@ -151,6 +162,18 @@ class JungHsiaImpedance(Controller):
 
     reference_space = "cartesian"
     requires_model = True
+    logged = (
+        Logged("reference_position", (3,), "m", "x_r, the position reference after force tracking (eq. (23))"),
+        Logged("position_error", (3,), "m", "x_d − x", role=TASK_POSITION_ERROR),
+        Logged("training_signal", (3,), "m/s²", "v of eq. (9), the network's training signal", role=TRAINING_SIGNAL),
+        Logged("nn_output", (3,), "m/s²", "the compensator's output Φ", role=NN_OUTPUT),
+        Logged("contact_force", (), "N", "measured pressing force along p̂", role=CONTACT_FORCE),
+        Logged("stiffness_estimate", (), "N/m", "k̂_e (eq. (25))", role=ENVIRONMENT_STIFFNESS_ESTIMATE),
+        Logged("in_contact", (), "1", "1 after the first touch, else 0", role=IN_CONTACT),
+        Logged("weight_norm", (), "1", "‖w‖ of the network weights"),
+        Logged("stiffness", (3, 3), "N/m", "target stiffness K", role=STIFFNESS, constant=True),
+        Logged("damping", (3, 3), "N·s/m", "target damping B", role=DAMPING, constant=True),
+    )
 
     def __init__(self, context: ControllerContext, inertia=1.0, stiffness=2000.0, damping=None,
                  damping_ratio=1.0, compensator: str = "nn", freeze_after_s: float | None = None,
@@ -167,9 +190,9 @@ class JungHsiaImpedance(Controller):
         super().__init__(context)
         self.M, self.K, self.B = impedance_matrices(inertia, stiffness, damping, damping_ratio, 3)
         self.Minv = np.linalg.inv(self.M)
-        self.dyn = RobotDynamics(context.model)
+        self.dyn = RobotDynamics(context.granted_model())
         self.model, self.data = self.dyn.model, self.dyn.data
-        self.fid = context.model.frame_id(context.tool_frame)
+        self.fid = context.granted_model().frame_id(context.tool_frame)
         self.nv = context.nv
         if self.nv not in (3, 6):
             raise InvalidGains(f"controller.params: jung_hsia_impedance drives 3-DOF arms (translation) and "

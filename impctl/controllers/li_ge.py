@@ -75,6 +75,7 @@ import pinocchio as pin
 from ..approximators.rbf import GaussianRBF
 from ..exceptions import ImpctlError, InvalidGains
 from ..kinematics import KinematicsOnlyModel
+from ..logged import IMPEDANCE_ERROR, SLIDING_VARIABLE, SWITCHING_TORQUE, TASK_POSITION_ERROR, Logged
 from .base import Command, Controller, ControllerContext
 from .gains import gain_matrix
 
@@ -131,6 +132,13 @@ class _LiGeBase(Controller):
 
     reference_space = "cartesian"
     requires_model = False
+    logged = (
+        Logged("impedance_error", ("nv",), "N·m", "w of eq. (8), joint space", role=IMPEDANCE_ERROR),
+        Logged("position_error", ("task",), "m or rad", "x_d − x (Cartesian reference) or q_d − q (joint)",
+               role=TASK_POSITION_ERROR),
+        Logged("z_bar", ("nv",), "rad/s", "the sliding variable z̄ of eq. (20)", role=SLIDING_VARIABLE),
+        Logged("tau_switching", ("nv",), "N·m", "the switching (robust) torque term", role=SWITCHING_TORQUE),
+    )
 
     def __init__(
         self,
@@ -178,6 +186,8 @@ class _LiGeBase(Controller):
 
         ref = context.reference
         self.space = ref.space
+        self.rows: np.ndarray | None
+        self.x_d: np.ndarray | None
         t_grid = np.arange(self.n_steps) * self.dt
         if ref.space == "cartesian":
             bad = [a for a in task_axes if a not in AXES]
@@ -437,7 +447,7 @@ class LiGeNNImpedance(_LiGeBase):
         self.theta_g = np.zeros((N, n, p))
         self.b_hat = np.zeros((N, 3))
         self.law = "none"
-        self._gains = None
+        self._gains: tuple | None = None
         self.records = {
             "xi_m": np.zeros((N, p)),
             "xi_c": np.zeros((N, p)),

@@ -60,6 +60,13 @@ import numpy as np
 import pinocchio as pin
 
 from ..exceptions import ImpctlError, InvalidGains, ModelError
+from ..logged import (
+    CONTACT_FORCE,
+    FRICTION_ERROR_TORQUE,
+    FRICTION_RESIDUAL_TORQUE,
+    IN_CONTACT,
+    Logged,
+)
 from ..model import RobotModel
 from .base import ControllerContext
 from .cartesian import AXES, CartesianImpedance
@@ -131,6 +138,15 @@ class RovedaFrictionImpedance(CartesianImpedance):
     h_f − ĥ_f (measured on the UR10 run of V-A with a 2 % mass error: rms error of r against
     the true friction 0.005–0.8 N·m per joint, against 2–19 N·m for E).
     """
+
+    logged = (
+        *CartesianImpedance.logged,
+        Logged("friction_error_torque", ("nv",), "N·m", "Roveda's error function E = −Jᵀ K Δx (eqs. (3)–(5))",
+               role=FRICTION_ERROR_TORQUE),
+        Logged("friction_residual_torque", ("nv",), "N·m", "E mapped back through the inertia shaping, r",
+               role=FRICTION_RESIDUAL_TORQUE),
+        Logged("friction_torque", ("nv",), "N·m", "the compensated friction estimate ĥ_f(q̇)"),
+    )
 
     def __init__(self, context: ControllerContext, inertia: float | list[float] = 5.0,
                  stiffness: float | list[float] | tuple[float, ...] = _V_A_STIFFNESS,
@@ -210,6 +226,15 @@ class RovedaForceTrackingImpedance(CartesianImpedance):
     estimate of x_e^0 (m, world; NaN before contact).
     """
 
+    logged = (
+        *CartesianImpedance.logged,
+        Logged("contact_force", (), "N", "measured contact force along the force axis (push sign applied)",
+               role=CONTACT_FORCE),
+        Logged("in_contact", (), "1", "1 when the controller detects contact, else 0", role=IN_CONTACT),
+        Logged("setpoint_axis", (), "m", "the position set-point along the force axis"),
+        Logged("xe0", (), "m", "the estimated environment position along the force axis"),
+    )
+
     def __init__(self, context: ControllerContext, inertia: float | list[float] = 10.0,
                  stiffness: float | list[float] | tuple[float, ...] = _V_B_STIFFNESS,
                  damping: float | list[float] | None = None, damping_ratio: float | list[float] = 1.0,
@@ -250,6 +275,10 @@ class RovedaForceTrackingImpedance(CartesianImpedance):
         self.d_axis = float(self.D[self.axis, self.axis])
         self.set_force_tracking_gains(force_gain, additional_damping_ratio)
         self.reset()
+
+    def target_force_n(self) -> float:
+        """The force set-point f^d (N) (:class:`~impctl.controllers.base.TracksForce`)."""
+        return self.target_force
 
     def set_force_tracking_gains(self, force_gain: float, additional_damping_ratio: float) -> None:
         """G_p (dimensionless) and ξ (dimensionless, ≥ 0) for the next trial; G_d by Roveda eq. (20)."""

@@ -350,8 +350,8 @@ def from_trajectory(
     sv = _per_joint(velocity_noise_radps, n, "velocity_noise_radps")
     if (np.any(sq > 0) or np.any(sv > 0)) and rng is None:
         raise IdentificationError("measurement noise needs a seeded np.random.Generator (rng)")
-    q = traj.q + (rng.standard_normal(traj.q.shape) * sq if np.any(sq > 0) else 0.0)
-    v = traj.v + (rng.standard_normal(traj.v.shape) * sv if np.any(sv > 0) else 0.0)
+    q = traj.q + (rng.standard_normal(traj.q.shape) * sq if np.any(sq > 0) else 0.0)  # type: ignore[union-attr]
+    v = traj.v + (rng.standard_normal(traj.v.shape) * sv if np.any(sv > 0) else 0.0)  # type: ignore[union-attr]
     tau = add_torque_noise(
         np.asarray(traj.tau, float),
         rng,
@@ -577,7 +577,7 @@ def save_log(
             arrays["robot"] = np.array(robot)
         if current_k_t is not None:
             arrays["k_t"] = np.asarray(current_k_t, float)
-        np.savez(path, **arrays)
+        np.savez(path, **arrays)  # type: ignore[arg-type]  # numpy's stub types **kwds as allow_pickle
         return
     if path.suffix.lower() != ".csv":
         raise LogFormatError(f"{path}: expected a .csv or .npz suffix")

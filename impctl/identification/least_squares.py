@@ -630,7 +630,7 @@ def identify(
         raise IdentificationError("offset=True is only available with friction 'viscous_coulomb'")
     if not (regularization >= 0.0):
         raise IdentificationError(f"regularization must be >= 0, got {regularization}")
-    data = concatenate(data)
+    data = concatenate([data] if isinstance(data, IdentificationData) else data)
     n = check_robot(robot)
     lin_friction = "viscous_coulomb" if friction in ("viscous_coulomb", "exponential") else "none"
     layout = RegressorLayout(

@@ -386,6 +386,7 @@ def _from_scenario(source: Path, out_dir: Path | None, seed_override: int | None
             )
     if check_only:
         return {"name": sc.name, "robot": robot.name}
+    assert out_dir is not None  # only a check runs without an output directory
     sigma = _noise_sigma(mcfg, robot.nv)
     extra_notes = []
     if sigma is not None and dcfg["source"] == "closed_loop" and dcfg["derivatives"] == "filter":

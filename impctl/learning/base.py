@@ -18,7 +18,7 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -43,7 +43,17 @@ class LearnerContext:
 
 
 class Learner(ABC):
-    """Base class of iterative learners; subclasses register with ``@register("learner", name)``."""
+    """Base class of iterative learners; subclasses register with ``@register("learner", name)``.
+
+    ``requires``: the protocols (or classes) its controller must satisfy, e.g.
+    :class:`~impctl.controllers.base.AcceptsFeedforward`; ``needs_logged``: the roles
+    (:mod:`impctl.logged`) the controller must log. Both are checked when the scenario is
+    built or validated, before anything runs.
+    """
+
+    requires: ClassVar[tuple[type, ...]] = ()
+    registered_name: ClassVar[str]  # set by impctl.registry.register
+    needs_logged: ClassVar[tuple[str, ...]] = ()
 
     def __init__(self, context: LearnerContext):
         self.context = context

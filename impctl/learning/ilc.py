@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..controllers.base import AcceptsFeedforward
 from ..controllers.gains import gain_matrix
 from ..exceptions import ImpctlError
 from ..registry import register
@@ -27,6 +28,8 @@ class PTypeILC(Learner):
     """Params: gain_p (N·m/rad), gain_d (N·m·s/rad), lead_steps (samples), q_filter_cutoff_hz
     (Hz or None), q_filter_order. A diverged trial restores the last profile that did not
     diverge and halves both gains (the update overshot)."""
+
+    requires = (AcceptsFeedforward,)
 
     def __init__(
         self,
@@ -49,7 +52,7 @@ class PTypeILC(Learner):
         self.q_filter = QFilter(q_filter_cutoff_hz, q_filter_order, context.control_dt_s)
 
     def prepare(self, controller, k: int) -> None:
-        if not hasattr(controller, "set_feedforward"):
+        if not isinstance(controller, AcceptsFeedforward):
             raise ImpctlError(
                 f"learner 'p_ilc' needs a controller with set_feedforward; got {type(controller).__name__}"
             )

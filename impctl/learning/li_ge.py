@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .. import logged
 from ..controllers.li_ge import (
     LiGeHighGainBaseline,
     LiGeNNImpedance,
@@ -39,6 +40,7 @@ from ..controllers.li_ge import (
     li_ge_increments,
 )
 from ..exceptions import ImpctlError
+from ..logged import IMPEDANCE_ERROR, SLIDING_VARIABLE, SWITCHING_TORQUE, TASK_POSITION_ERROR
 from ..metrics import torque_total_variation
 from ..registry import register
 from .base import Learner, LearnerContext
@@ -62,22 +64,23 @@ def _row_gain_inverse(value, n: int, label: str) -> np.ndarray:
 def li_ge_trial_metrics(trajectory) -> dict:
     """Per-trial figures from a Li/Ge controller's log (see module docstring)."""
     out: dict = {}
-    info = trajectory.info
-    if "impedance_error" in info and len(trajectory):
-        wn = np.linalg.norm(info["impedance_error"], axis=1)
+    w, e = logged.find(trajectory, IMPEDANCE_ERROR), logged.find(trajectory, TASK_POSITION_ERROR)
+    z, sw = logged.find(trajectory, SLIDING_VARIABLE), logged.find(trajectory, SWITCHING_TORQUE)
+    if w is not None and len(trajectory):
+        wn = np.linalg.norm(w, axis=1)
         out["impedance_error_max_nm"] = float(wn.max())
         out["impedance_error_rms_nm"] = float(np.sqrt(np.mean(wn**2)))
-    if "position_error" in info and len(trajectory):
-        pn = np.linalg.norm(info["position_error"], axis=1)
+    if e is not None and len(trajectory):
+        pn = np.linalg.norm(e, axis=1)
         unit = "m" if trajectory.reference_space == "cartesian" else "rad"
         out[f"task_position_error_max_{unit}"] = float(pn.max())
         out[f"task_position_error_rms_{unit}"] = float(np.sqrt(np.mean(pn**2)))
-    if "z_bar" in info and len(trajectory):
-        zn = np.linalg.norm(info["z_bar"], axis=1)
+    if z is not None and len(trajectory):
+        zn = np.linalg.norm(z, axis=1)
         out["z_bar_max_radps"] = float(zn.max())
         out["z_bar_rms_radps"] = float(np.sqrt(np.mean(zn**2)))
-    if "tau_switching" in info and len(trajectory):
-        out["switching_torque_max_nm"] = float(np.abs(info["tau_switching"]).max())
+    if sw is not None and len(trajectory):
+        out["switching_torque_max_nm"] = float(np.abs(sw).max())
     if len(trajectory) > 1:
         out["torque_total_variation_nm"] = torque_total_variation(trajectory.tau)
     return out
@@ -193,6 +196,8 @@ class LiGeNNLearner(_LiGeLearnerBase):
     """
 
     controller_class = LiGeNNImpedance
+    requires = (LiGeNNImpedance,)
+    needs_logged = (IMPEDANCE_ERROR,)
     name = "li_ge_nn"
 
     def __init__(
@@ -276,6 +281,7 @@ class LiGeNNLearner(_LiGeLearnerBase):
         return {"theta_m": d_m, "theta_c": d_c, "theta_g": d_g, "b_hat": d_b * b_scale}
 
     def _learned_sizes(self) -> dict:
+        assert self.profiles is not None  # prepared before any update
         b = self.profiles["b_hat"]
         return {"b_hat_max": [float(x) for x in b.max(axis=0)]}
 
@@ -289,6 +295,8 @@ class LiGeHighGainLearner(_LiGeLearnerBase):
     """
 
     controller_class = LiGeHighGainBaseline
+    requires = (LiGeHighGainBaseline,)
+    needs_logged = (IMPEDANCE_ERROR,)
     name = "li_ge_high_gain"
 
     def __init__(
@@ -324,5 +332,6 @@ class LiGeHighGainLearner(_LiGeLearnerBase):
         return {"bounds": (self.rate * np.abs(zbar))[:, :, None] * r["psi"][:, None, :]}
 
     def _learned_sizes(self) -> dict:
+        assert self.profiles is not None  # prepared before any update
         k = self.profiles["bounds"]
         return {"bounds_max": [[float(x) for x in row] for row in k.max(axis=0)]}

@@ -95,12 +95,16 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
 from scipy.optimize import least_squares
 
+from .. import logged
+from ..controllers.base import AcceptsFriction, TracksForce
 from ..exceptions import ImpctlError
 from ..friction import Exponential, ViscousCoulomb
+from ..logged import CONTACT_FORCE, FRICTION_ERROR_TORQUE, FRICTION_RESIDUAL_TORQUE, IN_CONTACT
 from ..metrics import find_peaks_above, logarithmic_decrement_damping
 from ..registry import register
 from .base import Learner, LearnerContext
@@ -165,16 +169,18 @@ def exponential_from_matrix(F: np.ndarray, smoothing_velocity: float = 1e-2,
                        smoothing_velocity=smoothing_velocity, literal_eq25=literal_eq25)
 
 
-_SIGNALS = {"E": "friction_error_torque", "mapped": "friction_residual_torque"}
+_SIGNALS = {"E": FRICTION_ERROR_TORQUE, "mapped": FRICTION_RESIDUAL_TORQUE}
+"""The learning signals by name → the logged role (:mod:`impctl.logged`) that carries them."""
 
 
 def _error_function(trajectory, nv: int, who: str, signal: str = "E") -> np.ndarray:
-    key = _SIGNALS[signal]
-    E = trajectory.info.get(key)
+    role = _SIGNALS[signal]
+    E = logged.find(trajectory, role)
     if E is None:
-        raise ImpctlError(f"learner {who!r} needs the error function logged by the controller "
-                          f"'roveda_friction_impedance' (info key {key!r}); "
-                          f"the trajectory has: {', '.join(sorted(trajectory.info)) or 'no info'}")
+        declared = (getattr(trajectory, "metadata", None) or {}).get("logged", [])
+        raise ImpctlError(f"learner {who!r} needs the error function logged by its controller "
+                          f"(role {role!r}, e.g. 'roveda_friction_impedance'); the trajectory's controller "
+                          f"declared: {', '.join(e['name'] for e in declared) or 'none'}")
     E = np.asarray(E, dtype=float)
     if E.ndim != 2 or E.shape[1] != nv or E.shape[0] == 0:
         raise ImpctlError(f"learner {who!r}: expected E of shape (N, {nv}), got {E.shape}")
@@ -203,6 +209,9 @@ def _check_positive(label: str, value, *, allow_zero=False, upper=None) -> float
 
 class _FrictionLearnerBase(Learner):
     """Shared bookkeeping: reward history, best iteration, exit strategies, divergence test."""
+
+    requires = (AcceptsFriction,)
+    needs_logged = (FRICTION_ERROR_TORQUE,)
 
     def __init__(self, context: LearnerContext, tolerance_rho_nm: float, patience_sigma: int | None,
                  max_iterations_n: int | None, divergence_ratio: float, reduction_lambda: float,
@@ -235,7 +244,7 @@ class _FrictionLearnerBase(Learner):
         return exponential_from_matrix(F, self.vs, self.literal)
 
     def prepare(self, controller, k: int) -> None:
-        if not hasattr(controller, "set_friction"):
+        if not isinstance(controller, AcceptsFriction):
             raise ImpctlError(f"learner {self.registered_name!r} needs a controller with set_friction "
                               f"(e.g. 'roveda_friction_impedance'); got {type(controller).__name__}")
         F = self.next_F.copy()
@@ -250,7 +259,7 @@ class _FrictionLearnerBase(Learner):
         self.R[k], self.P[k] = R, P
         both = {}
         for name, key in (("P_E", "E"), ("P_mapped", "mapped")):
-            X = E if key == self.signal else trajectory.info.get(_SIGNALS[key])
+            X = E if key == self.signal else logged.find(trajectory, _SIGNALS[key])
             both[name] = None if X is None else float(np.mean(np.sqrt(np.mean(np.asarray(X) ** 2, axis=0))))
         self.P_both[k] = both
         return E, R, P
@@ -265,6 +274,7 @@ class _FrictionLearnerBase(Learner):
             return f"the simulation diverged ({trajectory.message})"
         if not math.isfinite(P):
             return "the reward P is not finite"
+        assert self.best_k is not None  # the divergence rule compares with the best trial
         return (f"learner divergence rule: P = {P:.4g} N·m > divergence_ratio {self.divergence_ratio:g} × "
                 f"min P {self.P[self.best_k]:.4g} N·m (trial {self.best_k})")
 
@@ -280,7 +290,7 @@ class _FrictionLearnerBase(Learner):
             return {"stop": True, "stop_reason": f"P = {P:.6g} N·m < rho = {self.rho:g} at iteration {it}"}
         if self.n_max is not None and it >= self.n_max:
             return {"stop": True, "stop_reason": f"reached n = {self.n_max} iterations"}
-        if self.sigma is not None and self.since_best >= self.sigma:
+        if self.sigma is not None and self.since_best >= self.sigma and self.best_k is not None:
             return {"stop": True, "stop_reason": (f"{self.sigma} iterations without improving min P "
                                                   f"(best iteration {self.best_k - 1})")}
         return {}
@@ -358,6 +368,7 @@ class RovedaFrictionLearner(_FrictionLearnerBase):
         else:
             diverged = self._is_diverged(k, trajectory, P)
             if diverged:
+                assert self.G is not None  # set after the first trial
                 self.G = self.lam * self.G
                 self.G_scale *= self.lam
                 self.next_F = self.lam * self.used[k - 1]
@@ -493,6 +504,9 @@ class RovedaForceTrackingLearner(Learner):
     R_Gp, R_xi, contact_time_s.
     """
 
+    requires = (TracksForce,)
+    needs_logged = (CONTACT_FORCE, IN_CONTACT)
+
     def __init__(self, context: LearnerContext, target_force_n: float = 10.0, force_gain_init: float = 1.0,
                  damping_ratio_init: float = 1.0, gain_rate_gp: float = 1.0, gain_rate_xi: float = 10.0,
                  tolerance_gp: float = 0.1, tolerance_xi: float = 0.05, steady_window_s: float = 0.5,
@@ -514,23 +528,23 @@ class RovedaForceTrackingLearner(Learner):
         self.exit_trial: int | None = None
 
     def prepare(self, controller, k: int) -> None:
-        if not hasattr(controller, "set_force_tracking_gains"):
+        if not isinstance(controller, TracksForce):
             raise ImpctlError("learner 'roveda_force_tracking' needs the controller "
                               f"'roveda_force_tracking_impedance'; got {type(controller).__name__}")
-        ctrl_fd = getattr(controller, "target_force", self.f_d)
+        ctrl_fd = controller.target_force_n()
         if abs(ctrl_fd - self.f_d) > 1e-12 * self.f_d:
             raise ImpctlError(f"learner.params.target_force_n ({self.f_d} N) differs from the controller's "
                               f"target_force_n ({ctrl_fd} N)")
         controller.set_force_tracking_gains(self.gp, self.xi)
 
     def update(self, k: int, trajectory) -> dict:
-        info = trajectory.info
-        if "contact_force" not in info or "in_contact" not in info:
-            raise ImpctlError("learner 'roveda_force_tracking' needs the force logged by "
-                              "'roveda_force_tracking_impedance' (info keys 'contact_force', 'in_contact')")
+        force, touching = logged.find(trajectory, CONTACT_FORCE), logged.find(trajectory, IN_CONTACT)
+        if force is None or touching is None:
+            raise ImpctlError("learner 'roveda_force_tracking' needs the force logged by its controller "
+                              f"(roles {CONTACT_FORCE!r}, {IN_CONTACT!r}; e.g. 'roveda_force_tracking_impedance')")
         t = np.asarray(trajectory.t, dtype=float)
-        f = np.asarray(info["contact_force"], dtype=float).reshape(-1)
-        contact = np.flatnonzero(np.asarray(info["in_contact"]).reshape(-1) > 0.5)
+        f = np.asarray(force, dtype=float).reshape(-1)
+        contact = np.flatnonzero(np.asarray(touching).reshape(-1) > 0.5)
         used = {"Gp": self.gp, "xi": self.xi}
         if trajectory.status != "ok" or contact.size == 0:
             why = "the trial diverged" if trajectory.status != "ok" else "no contact was detected"
@@ -568,7 +582,7 @@ class RovedaForceTrackingLearner(Learner):
 
     def result(self) -> dict:
         # converged: Remark 3's exit conditions were met (the run's status says so when not)
-        out = {"Gp": self.gp, "xi": self.xi, "exit_trial": self.exit_trial,
+        out: dict[str, Any] = {"Gp": self.gp, "xi": self.xi, "exit_trial": self.exit_trial,
                "trials_run": len(self.history), "converged": self.exit_trial is not None}
         if self.exit_trial is None and self.history:
             last = self.history[-1]

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from .. import registry
-from ..references import REFERENCE_KINDS, SumOfCosinesReference
+from ..references import SumOfCosinesReference
 from .types import fail
 
 
@@ -65,7 +65,7 @@ REFERENCE_EXTRA_KEYS = ("offset",)
 def reference_factory(kind: str, params: Mapping[str, Any]) -> Callable[..., Any]:
     if kind == "sum_of_cosines" and "table" in params:
         return SumOfCosinesReference.roveda
-    return REFERENCE_KINDS[kind]
+    return registry.lookup("reference", kind)
 
 
 def reference_keywords(kind: str, params: Mapping[str, Any] = {}) -> list[Keyword]:  # noqa: B006

@@ -11,7 +11,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-from pydantic import BaseModel, ValidationError
+from pydantic import ValidationError
 
 from ..exceptions import ScenarioError
 from .types import describe
@@ -105,7 +105,7 @@ def to_scenario_error(exc: ValidationError, raw: Any, source: str | None) -> Sce
     return ScenarioError(bounded(text), file=source, key_path=path or None)
 
 
-def validate_document(cls: type[BaseModel], data: Any, source: str | None) -> Any:
+def validate_document(cls: Any, data: Any, source: str | None) -> Any:
     """``cls.model_validate(data)``, errors as :class:`ScenarioError`; records ``source``."""
     try:
         doc = cls.model_validate(data)

@@ -14,7 +14,6 @@ from typing import Any
 from pydantic import TypeAdapter
 
 from .. import registry
-from ..references import REFERENCE_KINDS
 from .components import REFERENCE_EXTRA_KEYS, Keyword, component_keywords, reference_keywords
 from .document import IdentificationScenario, Scenario
 
@@ -49,12 +48,12 @@ def _component_rules(kind: str) -> list[dict]:
 
 def _reference_rules() -> list[dict]:
     rules = []
-    for kind in REFERENCE_KINDS:
+    for kind in registry.names("reference"):
         accepted = reference_keywords(kind)
         if kind == "sum_of_cosines":  # the Roveda-table form takes other keys
             names = {k.name for k in accepted} | {k.name for k in reference_keywords(kind, {"table": "III"})}
             accepted = [Keyword(n, False, None, "") for n in sorted(names)]
-        props = {k.name: {} for k in accepted}
+        props: dict[str, dict] = {k.name: {} for k in accepted}
         props.update({k: {} for k in REFERENCE_EXTRA_KEYS})
         props["kind"] = {"const": kind}
         rules.append(
@@ -74,6 +73,7 @@ def json_schema() -> dict:
     defs["Learner"]["allOf"] = _component_rules("learner")
     ref_schema = defs["Scenario"]["properties"]["reference"]
     ref_schema["allOf"] = _reference_rules()
+    ref_schema["properties"] = {"kind": {"enum": registry.names("reference")}}
     return {
         "$schema": "https://json-schema.org/draft/2020-12/schema",
         "$id": SCHEMA_ID,

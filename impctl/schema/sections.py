@@ -21,7 +21,6 @@ from pydantic import BeforeValidator, Field, WithJsonSchema, field_validator, mo
 from .. import registry
 from ..exceptions import ImpctlError
 from ..friction import FRICTION_KINDS
-from ..references import REFERENCE_KINDS
 from ..sim.integrators import INTEGRATORS
 from ..sim.simulator import check_timesteps
 from .components import REFERENCE_EXTRA_KEYS, check_component_params, reference_keywords
@@ -318,11 +317,12 @@ Environment = Annotated[EnvironmentKinds, BeforeValidator(_environment)]
 
 # --- reference -------------------------------------------------------------------------------------
 def _reference(value: Any) -> Any:
-    kinds = ", ".join(REFERENCE_KINDS)
+    known = registry.names("reference")
+    kinds = ", ".join(known)
     if not isinstance(value, Mapping) or "kind" not in value:
         raise fail(f"expected a mapping with a 'kind' key ({kinds})")
     kind = value["kind"]
-    if kind not in REFERENCE_KINDS:
+    if kind not in known:
         raise fail(f"got {kind!r}; accepted: {kinds}", subpath=("kind",))
     accepted = [k.name for k in reference_keywords(kind, value)] + list(REFERENCE_EXTRA_KEYS)
     for key in value:
@@ -341,7 +341,7 @@ def _reference(value: Any) -> Any:
 Reference = Annotated[
     FrozenDict,
     BeforeValidator(_reference),
-    WithJsonSchema({"type": "object", "required": ["kind"], "properties": {"kind": {"enum": list(REFERENCE_KINDS)}}}),
+    WithJsonSchema({"type": "object", "required": ["kind"]}),  # kinds: impctl.schema.export
 ]
 """``{kind, <the reference class's keywords>}`` (:mod:`impctl.references`); ``start``, ``q0`` and
 ``position`` may be ``current`` (the initial tool position or configuration); ``offset`` gives

@@ -37,6 +37,7 @@ class Plant:
         self.data = robot.create_data()
         self.nq, self.nv = robot.nq, robot.nv
         self.friction = friction
+        self.torque_limit: np.ndarray | None
         if torque_limit_nm is not None:
             lim = np.asarray(torque_limit_nm, dtype=float)
             if lim.shape != (self.nv,) or not np.all(lim > 0):

@@ -20,13 +20,14 @@ and keeps the samples recorded until then (raise instead with ``divergence="rais
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 import pinocchio as pin
 
 from ..controllers.base import Controller
 from ..exceptions import ImpctlError, SimulationDiverged
+from ..logged import SENSOR_LOGGED, declarations
 from ..trajectory import Trajectory
 from .contact import ContactModel, FreeSpace
 from .integrators import INTEGRATORS, rk4
@@ -182,7 +183,7 @@ class Simulator:
             self._force_true[:] = env.force(self._pos, self._vel)
         return self._observe()
 
-    def step(self, command) -> Observation:
+    def step(self, command: Any) -> Observation:
         """Apply joint torques (N·m, shape (nv,), or a :class:`Command`) for one control period.
 
         The torque passes the actuator limits and is held over the physics sub-steps. Returns
@@ -195,7 +196,7 @@ class Simulator:
                 if self._status == "ok"
                 else f"the trial has ended ({self._status}: {self._message}); call reset()"
             )
-        tau_cmd = command.tau if isinstance(command, tuple) else command
+        tau_cmd = command.tau if isinstance(command, tuple) else command  # type: ignore[attr-defined]
         tau_cmd = np.asarray(tau_cmd, dtype=float)
         plant = self.plant
         if tau_cmd.shape != (plant.nv,):
@@ -217,7 +218,7 @@ class Simulator:
         for _ in range(self.substeps):
             if free:
                 if use_rk4:
-                    q, v = rk4(model, q, v, lambda qq, vv, tau=tau: accel(qq, vv, tau), h)
+                    q, v = rk4(model, q, v, lambda qq, vv, tau=tau: accel(qq, vv, tau), h)  # type: ignore[misc]
                 else:
                     v = v + accel(q, v, tau) * h
                     q = integrate(model, q, v * h)
@@ -402,6 +403,12 @@ class Simulator:
                 "physics_dt_s": self.physics_dt,
                 "integrator": self.integrator,
                 "tool_frame": plant.contact_frame,
+                # the controller's declared logged quantities (name, shape, unit, role): what the
+                # metrics, plots, viewer and learners look quantities up by (impctl.logged)
+                "logged": declarations(
+                    (*(controller.logged if isinstance(controller, Controller) else ()),
+                     *(entry for entry in SENSOR_LOGGED if entry.name in info_logs))
+                ),
                 **(metadata or {}),
             },
         )

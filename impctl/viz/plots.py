@@ -12,19 +12,19 @@ Generic, for any run:
 In the layout of the papers, when the data is present:
 - ``impedance_error_<trial>.png``: impedance error and positions at the first, best and last
   trials and every 10th kept one (Li & Ge, Figs. 2–9 show k = 1, 10, 30: top row w per axis,
-  bottom row actual and desired positions); needs info key ``impedance_error`` (and uses
-  ``position_error`` for joint references).
+  bottom row actual and desired positions); needs the logged role ``impedance_error`` (and uses
+  ``task_position_error``). Logged quantities are found by their role (:mod:`impctl.logged`).
 - ``interaction_force_trials.png``: interaction force through trials (Roveda et al., Fig. 6).
 - ``learned_gains.png``: learned force-tracking gain G_p and damping ratio ξ through trials
   (Roveda et al., Fig. 5); needs per-trial metrics ``Gp`` and ``xi``.
 - ``stiffness_profile.png`` / ``damping_profile.png``: variable stiffness and damping in x, y, z
-  (Duan et al., Figs. 8–9); need info keys ``stiffness`` and ``damping`` ((N, 3, 3) or (N, 6, 6)).
+  (Duan et al., Figs. 8–9); need the logged roles ``stiffness`` and ``damping`` ((N, 3, 3) or (N, 6, 6)).
 - ``gamma_eigenvalues.png``: the largest eigenvalue of Γ over time (Duan et al., Fig. 10, eq. (28));
-  needs info key ``gamma_max_eig`` ((N,) or (N, k)).
+  needs the logged role ``gamma_max_eig`` ((N,) or (N, k)).
 - ``jung_hsia_tracking_<trial>.png``: position error, training signal v (9) and NN output Φ per
-  axis (Jung & Hsia); needs info keys ``training_signal`` and ``nn_output``.
+  axis (Jung & Hsia); needs the logged roles ``training_signal`` and ``nn_output``.
 - ``jung_hsia_force_<trial>.png``: pressing force vs f_d and k̂_e vs the true k_e (Jung & Hsia
-  Fig. 9); needs info keys ``contact_force`` and ``stiffness_estimate``.
+  Fig. 9); needs the logged roles ``contact_force`` and ``environment_stiffness_estimate``.
 
 Learning runs: every kept trial is coloured along one colormap with a colorbar (trial k); the
 first, best and last trials are drawn thicker and are the only legend entries. Legends sit
@@ -41,6 +41,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import logged
 from ..exceptions import ImpctlError
 from ..trajectory import Trajectory, atomic_write_bytes
 from ..units import DIMENSIONLESS, metric_unit, unit_text
@@ -221,10 +222,10 @@ def _check_inputs(summary, trajectories) -> None:
 
 
 def desired_cartesian(traj: Trajectory) -> np.ndarray:
-    """The desired tool position (m): the controller's own (info "desired_position", e.g. Duan's
-    dynamical system, whose scenario reference is a constant placeholder) when logged, else the
-    reference's (as the viewer draws it)."""
-    own = traj.info.get("desired_position")
+    """The desired tool position (m): the controller's own (role ``desired_tool_position``, e.g.
+    Duan's dynamical system, whose scenario reference is a constant placeholder) when logged, else
+    the reference's (as the viewer draws it)."""
+    own = logged.find(traj, logged.DESIRED_TOOL_POSITION)
     if own is not None and np.shape(own) == (len(traj), 3) and traj.desired_position.shape[1] == 3:
         return np.asarray(own, dtype=float)
     return np.asarray(traj.desired_position, dtype=float)
@@ -399,9 +400,10 @@ def figure_metrics_per_trial(summary: dict):
 
 def figure_impedance_error(key: str, traj: Trajectory):
     """Li & Ge, Figs. 2–9: impedance error per axis (top) and actual/desired positions (bottom)."""
-    if "impedance_error" not in traj.info or not len(traj):
+    found = logged.find(traj, logged.IMPEDANCE_ERROR)
+    if found is None or not len(traj):
         return None
-    w = np.asarray(traj.info["impedance_error"], dtype=float)
+    w = np.asarray(found, dtype=float)
     if w.ndim == 1:
         w = w[:, None]
     joint_w = w.shape[1] == traj.v.shape[1]
@@ -411,8 +413,9 @@ def figure_impedance_error(key: str, traj: Trajectory):
     if cartesian:
         pd = np.asarray(traj.desired_position, dtype=float)
         dims = min(pd.shape[1], 3)
-        if "position_error" in traj.info and np.asarray(traj.info["position_error"]).ndim == 2:
-            dims = min(dims, np.asarray(traj.info["position_error"]).shape[1])
+        err = logged.find(traj, logged.TASK_POSITION_ERROR)
+        if err is not None and err.ndim == 2:
+            dims = min(dims, err.shape[1])
         actual, desired, unit, names = traj.tool_position[:, :dims], pd[:, :dims], "m", AXES[:dims]
     else:
         dims = min(traj.q.shape[1], traj.desired_position.shape[1], 3)
@@ -498,13 +501,14 @@ def _diag_series(values) -> np.ndarray | None:
     return None
 
 
-def figure_profile(trajectories: dict[str, Trajectory], key: str, symbol: str, unit: str, title: str,
+def figure_profile(trajectories: dict[str, Trajectory], role: str, symbol: str, unit: str, title: str,
                    summary: dict | None = None):
-    """Duan et al., Figs. 8–9: the diagonal (x, y, z) of a logged gain matrix over time."""
-    trajs = {k: t for k, t in trajectories.items() if key in t.info and len(t)}
+    """Duan et al., Figs. 8–9: the diagonal (x, y, z) of a logged gain matrix over time (by its role,
+    :mod:`impctl.logged`: ``stiffness`` or ``damping``)."""
+    trajs = {k: t for k, t in trajectories.items() if logged.find(t, role) is not None and len(t)}
     diags = {}
     for name, tr in trajs.items():
-        diag = _diag_series(tr.info[key])
+        diag = _diag_series(logged.find(tr, role))
         if diag is not None and len(diag) == len(tr):
             diags[name] = diag
     if not diags:
@@ -527,7 +531,7 @@ def figure_profile(trajectories: dict[str, Trajectory], key: str, symbol: str, u
 
 def figure_gamma_eigenvalues(trajectories: dict[str, Trajectory], summary: dict | None = None):
     """Duan et al., Fig. 10: eigenvalues of Γ (eq. (28)) over time; < 0: the stability condition holds."""
-    trajs = {k: t for k, t in trajectories.items() if "gamma_max_eig" in t.info and len(t)}
+    trajs = {k: t for k, t in trajectories.items() if logged.find(t, logged.GAMMA_MAX_EIG) is not None and len(t)}
     if not trajs:
         return None
     style = TrialStyle(trajs, summary)
@@ -535,7 +539,7 @@ def figure_gamma_eigenvalues(trajectories: dict[str, Trajectory], summary: dict 
     ax = axs[0, 0]
     styles = ("-", "--", "-.", ":")
     for name in style.order(trajs):
-        g = np.asarray(trajs[name].info["gamma_max_eig"], dtype=float)
+        g = np.asarray(logged.find(trajs[name], logged.GAMMA_MAX_EIG), dtype=float)
         g = g.reshape(len(g), -1)
         for c in range(g.shape[1]):
             kw = style.line(name, ls=styles[c % len(styles)])
@@ -554,16 +558,18 @@ def figure_gamma_eigenvalues(trajectories: dict[str, Trajectory], summary: dict 
 def figure_jung_hsia_tracking(key: str, traj: Trajectory):
     """Jung & Hsia: position error x_d − x, training signal v (9) and NN output Φ per axis over time.
 
-    Needs info keys ``training_signal`` and ``nn_output`` ((N, 3), m/s²) and ``position_error`` (m).
+    Needs the logged roles ``training_signal`` and ``nn_output`` ((N, 3), m/s²) and
+    ``task_position_error`` (m) (:mod:`impctl.logged`).
     """
-    info = traj.info
-    if not len(traj) or "training_signal" not in info or "nn_output" not in info:
+    series = {role: logged.find(traj, role) for role in
+              (logged.TASK_POSITION_ERROR, logged.TRAINING_SIGNAL, logged.NN_OUTPUT)}
+    if not len(traj) or any(v is None for v in series.values()):
         return None
-    rows = (("position_error", 1e3, "x_d − x (mm)"), ("training_signal", 1.0, "v (m/s²)"),
-            ("nn_output", 1.0, "Φ (m/s²)"))
+    rows = ((logged.TASK_POSITION_ERROR, 1e3, "x_d − x (mm)"), (logged.TRAINING_SIGNAL, 1.0, "v (m/s²)"),
+            (logged.NN_OUTPUT, 1.0, "Φ (m/s²)"))
     fig, axs = _figure(3, 3, size=(12.0, 7.5))
     for r, (name, scale, ylabel) in enumerate(rows):
-        data = np.asarray(info[name], dtype=float) * scale
+        data = np.asarray(series[name], dtype=float) * scale
         for a in range(3):
             axs[r, a].plot(traj.t, data[:, a], lw=0.9)
             axs[r, a].set_ylabel(ylabel)
@@ -598,10 +604,11 @@ def _true_stiffness(traj: Trajectory, summary: dict):
 
 def figure_jung_hsia_force(key: str, traj: Trajectory, summary: dict):
     """Jung & Hsia Fig. 9 layout: pressing force (true and measured) against f_d; k̂_e against the true k_e."""
-    info = traj.info
-    if not len(traj) or "stiffness_estimate" not in info or "contact_force" not in info:
+    force = logged.find(traj, logged.CONTACT_FORCE)
+    k_est = logged.find(traj, logged.ENVIRONMENT_STIFFNESS_ESTIMATE)
+    if not len(traj) or force is None or k_est is None:
         return None
-    f_meas = np.asarray(info["contact_force"], dtype=float)
+    f_meas = np.asarray(force, dtype=float)
     if not np.isfinite(f_meas).any():
         return None
     params = ((summary.get("scenario") or {}).get("controller") or {}).get("params") or {}
@@ -614,7 +621,7 @@ def figure_jung_hsia_force(key: str, traj: Trajectory, summary: dict):
     if params.get("target_force_n") is not None:
         axs[0, 0].axhline(float(params["target_force_n"]), color="k", ls="--", lw=1.0, label="f_d")
     axs[0, 0].set_ylabel("pressing force (N)")
-    k_hat = np.asarray(info["stiffness_estimate"], dtype=float)
+    k_hat = np.asarray(k_est, dtype=float)
     axs[1, 0].plot(traj.t, k_hat, lw=1.2, label="k̂_e (25)")
     k_true = _true_stiffness(traj, summary)
     if k_true is not None:
@@ -634,11 +641,12 @@ def _safe_name(key: str) -> str:
 
 def _impedance_error_keys(trajectories: dict[str, Trajectory], summary: dict) -> list[str]:
     """The trials with a Li & Ge panel: first, best, last and every 10th kept one (k = 1, 10, 30 …)."""
-    keys = [k for k in trajectories if _trial_k(k) is not None]
+    trial_of = {k: n for k in trajectories if (n := _trial_k(k)) is not None}
+    keys = list(trial_of)
     if not keys:
         return list(trajectories)
     style = TrialStyle(keys, summary)
-    return [k for k in keys if _trial_k(k) in style.tags or _trial_k(k) % 10 == 0]
+    return [k for k in keys if trial_of[k] in style.tags or trial_of[k] % 10 == 0]
 
 
 def figures(summary: dict, trajectories: dict[str, Trajectory]) -> dict:
@@ -656,9 +664,9 @@ def figures(summary: dict, trajectories: dict[str, Trajectory]) -> dict:
     figs.update({
         "interaction_force_trials.png": figure_interaction_force_trials(trajectories, summary),
         "learned_gains.png": figure_learned_gains(summary),
-        "stiffness_profile.png": figure_profile(trajectories, "stiffness", "K", "N/m",
+        "stiffness_profile.png": figure_profile(trajectories, logged.STIFFNESS, "K", "N/m",
                                                 "Variable stiffness profiles", summary),
-        "damping_profile.png": figure_profile(trajectories, "damping", "D", "N·s/m",
+        "damping_profile.png": figure_profile(trajectories, logged.DAMPING, "D", "N·s/m",
                                               "Variable damping profiles", summary),
         "gamma_eigenvalues.png": figure_gamma_eigenvalues(trajectories, summary),
     })

@@ -110,13 +110,14 @@ def nice_number(x: float) -> float:
     if not x > 0 or not math.isfinite(x):
         raise ImpctlError(f"nice_number: expected a finite positive number, got {x}")
     exp = math.floor(math.log10(x))
-    best = None
+    best: tuple[float, float] | None = None
     for e in (exp - 1, exp, exp + 1):
         for m in (1.0, 2.0, 5.0):
             cand = m * 10.0 ** e
             err = abs(math.log(cand / x))
             if best is None or err < best[0]:
                 best = (err, cand)
+    assert best is not None
     return best[1]
 
 
@@ -287,10 +288,10 @@ def tube_mesh(points: np.ndarray, radius_m: float, sides: int = 8) -> tuple[np.n
         normal = normal / nn
         binormal = np.cross(t, normal)
         verts[i] = P[i] + radius_m * (cos[:, None] * normal + sin[:, None] * binormal)
-    i = np.arange(n - 1)[:, None]
+    rows = np.arange(n - 1)[:, None]
     j = np.arange(sides)[None, :]
-    a = i * sides + j
-    b = i * sides + (j + 1) % sides
+    a = rows * sides + j
+    b = rows * sides + (j + 1) % sides
     c = a + sides
     d = b + sides
     faces = np.concatenate([np.stack([a, c, b], -1).reshape(-1, 3), np.stack([b, c, d], -1).reshape(-1, 3)])
@@ -338,8 +339,8 @@ def quaternion_xyzw(rotation: np.ndarray) -> np.ndarray:
     else:
         s = 2.0 * math.sqrt(1.0 + R[2, 2] - R[0, 0] - R[1, 1])
         q = [(R[0, 2] + R[2, 0]) / s, (R[1, 2] + R[2, 1]) / s, 0.25 * s, (R[1, 0] - R[0, 1]) / s]
-    q = np.array(q)
-    return q / np.linalg.norm(q)
+    quat = np.array(q)
+    return quat / np.linalg.norm(quat)
 
 
 def camera_pose(points_m: np.ndarray, *, direction=(1.2, 0.9, 0.7), fov_deg: float = 75.0,

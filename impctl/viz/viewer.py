@@ -35,9 +35,11 @@ import warnings
 import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
+from .. import logged
 from ..exceptions import ImpctlError
 from ..model import RobotModel
 from ..trajectory import Trajectory, atomic_write_text
@@ -166,24 +168,26 @@ def _tool_stiffness_from_joints(robot: RobotModel, traj: Trajectory, joint_stiff
 
 def _stiffness_series(traj: Trajectory, robot: RobotModel | None = None,
                       joint_stiffness=None) -> tuple[np.ndarray | None, str]:
-    """(N, 3, 3) or (N, 2, 2) translational stiffness (N/m) from info["stiffness"] — or, for a
-    controller with a constant joint-space target stiffness (``joint_stiffness``, N·m/rad, e.g.
-    Li & Ge's G_d), that stiffness seen at the tool along the path — or None and why."""
-    if "stiffness" not in traj.info and joint_stiffness is not None and robot is not None:
+    """(N, 3, 3) or (N, 2, 2) translational stiffness (N/m) the controller declared (role
+    ``stiffness``, :mod:`impctl.logged`) — or, for a controller with a constant joint-space target
+    stiffness (``joint_stiffness``, N·m/rad, e.g. Li & Ge's G_d), that stiffness seen at the tool
+    along the path — or None and why."""
+    found = logged.find(traj, logged.STIFFNESS)
+    if found is None and joint_stiffness is not None and robot is not None:
         return _tool_stiffness_from_joints(robot, traj, joint_stiffness), ""
-    if "stiffness" not in traj.info:
-        return None, "the controller logged no stiffness (info key 'stiffness'): no ellipsoids drawn"
-    K = np.asarray(traj.info["stiffness"], dtype=float)
+    if found is None:
+        return None, "the controller logged no stiffness (role 'stiffness'): no ellipsoids drawn"
+    K = np.asarray(found, dtype=float)
     n = len(traj)
     if K.ndim == 2 and K.shape[1] in (2, 3, 6):  # diagonals
         K = np.stack([np.diag(row) for row in K])
     if K.ndim != 3 or K.shape[0] != n:
-        return None, f"info['stiffness'] has shape {K.shape}, expected (N, 3, 3), (N, 6, 6) or (N, 2, 2)"
+        return None, f"the logged stiffness has shape {K.shape}, expected (N, 3, 3), (N, 6, 6) or (N, 2, 2)"
     try:
         K = np.stack([shapes.translational_block(k) for k in K]) if K.shape[1:] == (6, 6) else K
         shapes.translational_block(K[0])
     except ImpctlError as exc:
-        return None, f"info['stiffness']: {exc}"
+        return None, f"the logged stiffness: {exc}"
     return K, ""
 
 
@@ -231,7 +235,7 @@ def _desired_path(robot: RobotModel, traj: Trajectory, idx: np.ndarray) -> np.nd
     """Desired tool path (m): the controller's own (info "desired_position", e.g. Duan's
     dynamical system) when logged, else the reference (through forward kinematics for a
     joint-space reference)."""
-    own = traj.info.get("desired_position")
+    own = logged.find(traj, logged.DESIRED_TOOL_POSITION)
     if own is not None and np.shape(own) == (len(traj), 3):
         return np.asarray(own, dtype=float)[idx]
     pd = np.asarray(traj.desired_position)
@@ -256,7 +260,7 @@ def _three(p) -> list[float]:
 
 def _color_material(mg, color: int, *, unlit: bool = False, opacity: float = 1.0):
     cls = mg.MeshBasicMaterial if unlit else mg.MeshPhongMaterial
-    kwargs = {"color": color}
+    kwargs: dict[str, Any] = {"color": color}
     if opacity < 1.0:
         kwargs.update(transparent=True, opacity=opacity)
     return cls(**kwargs)
@@ -495,8 +499,8 @@ def build_scene(robot: RobotModel, trajectories: dict[str, Trajectory], *, envir
         times, fidx = shapes.playback_frames(traj.t, fps)
         frames = len(times)
         clips = []
-        pos_tracks = {name: [] for name in geom_names}
-        quat_tracks = {name: [] for name in geom_names}
+        pos_tracks: dict[str, list] = {name: [] for name in geom_names}
+        quat_tracks: dict[str, list] = {name: [] for name in geom_names}
         for i in fidx:
             q = traj.q[i]
             if not np.all(np.isfinite(q)):
@@ -571,7 +575,7 @@ def build_scene(robot: RobotModel, trajectories: dict[str, Trajectory], *, envir
         ))
 
     # --- camera: the meshcat rig is rotated (three.js is y-up); the orbit target is the rig origin
-    motion_points = np.vstack(motion_points)
+    all_motion = np.vstack(motion_points)
     # frame the path and the arm around it (the whole arm when it is small)
     path_center = 0.5 * (finite.min(axis=0) + finite.max(axis=0))
     robot_center = 0.5 * (scene_points.min(axis=0) + scene_points.max(axis=0))
@@ -582,10 +586,10 @@ def build_scene(robot: RobotModel, trajectories: dict[str, Trajectory], *, envir
     focus = path_center + shift
     base = robot_points[0] if len(robot_points) else np.zeros(3)
     if plane_normal is not None:  # a planar arm: seen along its plane's normal (a slight tilt for depth)
-        direction = shapes.view_direction(motion_points, path_center - base, plane_normal=plane_normal,
+        direction = shapes.view_direction(all_motion, path_center - base, plane_normal=plane_normal,
                                           planar_tilt_deg=PLANAR_TILT_DEG)
     else:
-        direction = shapes.view_direction(motion_points, path_center - base)
+        direction = shapes.view_direction(all_motion, path_center - base)
     target, cam = shapes.camera_pose(np.vstack([focus - view_radius, focus + view_radius]) / 1.0,
                                      direction=direction, margin=0.75)
     # three.js is y-up: meshcat's scene is rotated by −90° about x and its camera rig by +90°, so
@@ -856,6 +860,7 @@ def _start_server(host: str, timeout_s: float = 30.0) -> tuple[subprocess.Popen,
     zmq_url = web_url = None
     deadline = time.monotonic() + timeout_s
     while (zmq_url is None or web_url is None) and time.monotonic() < deadline:
+        assert proc.stdout is not None  # stdout=PIPE
         line = proc.stdout.readline().decode("utf-8", "replace").strip()
         if not line and proc.poll() is not None:
             break
@@ -877,7 +882,7 @@ class _ZmqClient:
         import zmq
 
         self._zmq = zmq
-        self.socket = zmq.Context.instance().socket(zmq.REQ)
+        self.socket: Any = zmq.Context.instance().socket(zmq.REQ)
         self.socket.setsockopt(zmq.RCVTIMEO, timeout_ms)
         self.socket.setsockopt(zmq.LINGER, 0)
         self.socket.connect(zmq_url)
