@@ -182,6 +182,9 @@ def run_scenario(
             env_stiffness_scale=scale,
             metadata={**meta, "trial": k, "env_stiffness_scale": scale},
         )
+        # the controller's declared logged quantities (the simulator records them; a simulator
+        # that does not is completed here): metrics and plots look quantities up by role
+        traj.metadata.setdefault("logged", logged.declarations(type(exp.controller).logged))
         params = exp.controller.trial_parameters()
         if params:
             traj.metadata["controller_parameters"] = params
