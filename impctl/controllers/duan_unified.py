@@ -188,6 +188,7 @@ class DuanUnified(Controller):
         Logged("stiffness", (3, 3), "N/m", "K(t) learned from the force covariance (eq. (16))", role=STIFFNESS),
         Logged("damping", (3, 3), "N·s/m", "B(t) = γ √K (eq. (20))", role=DAMPING),
         Logged("gamma_max_eig", (), "N/(m·s)", "largest eigenvalue of Γ (eq. (28))", role=GAMMA_MAX_EIG),
+        Logged("task_inertia", (3, 3), "kg", "the robot's task-space inertia Λ(q) = (J M⁻¹ Jᵀ)⁻¹"),
     )
 
     def __init__(self, context: ControllerContext, demonstration: dict | None = None, seed: int | None = None,
