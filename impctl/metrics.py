@@ -18,7 +18,6 @@ import math
 from typing import Any
 
 import numpy as np
-from scipy.signal import find_peaks
 
 from impctl._checks import finite_float
 from impctl.exceptions import ImpctlError
@@ -437,5 +436,7 @@ def find_peaks_above(t: Any, signal: Any, level: float) -> tuple[np.ndarray, np.
     y = _signal_1d(owner, "signal", signal)
     tt = _time(owner, t, y.size)
     level = finite_float(owner, "level", level)
+    from scipy.signal import find_peaks  # deferred: scipy.signal costs ~0.6 s to import
+
     idx, _ = find_peaks(y, height=level)
     return tt[idx].copy(), y[idx].copy()

@@ -30,8 +30,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from scipy.interpolate import CubicSpline
-from scipy.signal import butter, sosfilt, sosfilt_zi
 
 from ..exceptions import ImpctlError, LogFormatError, ModelError
 
@@ -106,6 +104,8 @@ class Demonstration:
 def butterworth_lowpass(signal, sample_rate_hz: float = PAPER_SAMPLE_RATE_HZ,
                         cutoff_hz: float = PAPER_FILTER_CUTOFF_HZ, order: int = PAPER_FILTER_ORDER) -> np.ndarray:
     """Causal Butterworth low-pass (Duan 3.1: 3rd order, 10 Hz) along axis 0, started at rest on the first sample."""
+    from scipy.signal import butter, sosfilt, sosfilt_zi  # deferred: heavy SciPy import
+
     x = np.asarray(signal, dtype=float)
     if not (0 < cutoff_hz < 0.5 * sample_rate_hz):
         raise ImpctlError(f"filter cutoff must be in (0, {0.5 * sample_rate_hz:g}) Hz for {sample_rate_hz:g} Hz "
@@ -152,6 +152,7 @@ def doll_box_teacher(rng: np.random.Generator, *, sample_rate_hz: float = PAPER_
     into the other axes; noise_n: sensor noise σ (N) before the filter; filter_cutoff_hz: None to
     skip the Butterworth filter.
     """
+    from scipy.interpolate import CubicSpline  # deferred: heavy SciPy import
     if not sample_rate_hz > 0:
         raise ImpctlError(f"sample rate must be > 0 Hz, got {sample_rate_hz}")
     if force_amplitude_n < 0 or noise_n < 0 or ramp_s < 0 or position_noise_m < 0:
@@ -204,6 +205,7 @@ def placement_teacher(rng: np.random.Generator, *, n_demos: int = 4, sample_rate
     (a cubic spline at rest at both ends), then ``rest_s`` at rest. The teacher's final point is
     target + N(0, target_spread_m²) per axis; the duration varies by ±timing_spread (fraction).
     """
+    from scipy.interpolate import CubicSpline  # deferred: heavy SciPy import
     starts = np.asarray(starts_m, dtype=float)
     if n_demos < 1 or n_demos > len(starts):
         raise ImpctlError(f"placement_teacher: n_demos must be in 1..{len(starts)}, got {n_demos}")

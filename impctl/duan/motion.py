@@ -26,7 +26,6 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import minimize
 
 from ..approximators.elm import OSELM
 from ..exceptions import ImpctlError
@@ -136,6 +135,7 @@ def fit_lyapunov_matrix(position: np.ndarray, velocity: np.ndarray, target: np.n
     Objective: mean squared hinge max(0, cosₙ)² of cosₙ = (eₙᵀPẋₙ)/(‖eₙ‖ ‖ẋₙ‖ ‖P‖), P = LLᵀ + 10⁻³ I
     normalised to trace d; solved by BFGS from P = I. Used only by the CLF addition.
     """
+    from scipy.optimize import minimize  # deferred: heavy SciPy import
     X = np.asarray(position, dtype=float)
     V = np.asarray(velocity, dtype=float)
     d = X.shape[1]

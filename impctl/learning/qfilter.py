@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-from scipy.signal import butter, filtfilt
 
 from ..exceptions import ImpctlError
 
@@ -17,6 +16,7 @@ class QFilter:
     """
 
     def __init__(self, cutoff_hz: float | None, order: int, control_dt_s: float, label: str = "learner.params"):
+        from scipy.signal import butter  # deferred: heavy SciPy import
         self.coefficients = None
         if cutoff_hz is None:
             return
@@ -28,6 +28,7 @@ class QFilter:
         self.coefficients = butter(int(order), cutoff_hz / nyquist)
 
     def __call__(self, profile: np.ndarray) -> np.ndarray:
+        from scipy.signal import filtfilt  # deferred: heavy SciPy import
         if self.coefficients is None:
             return profile
         b, a = self.coefficients

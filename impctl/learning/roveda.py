@@ -98,7 +98,6 @@ from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
-from scipy.optimize import least_squares
 
 from .. import logged
 from ..controllers.base import AcceptsFriction, TracksForce
@@ -415,6 +414,8 @@ class FrictionLeastSquaresLearner(_FrictionLearnerBase):
 
     def fit(self, V: np.ndarray, Y: np.ndarray, start: np.ndarray) -> tuple[np.ndarray, float]:
         """Bounded least squares of h_f(V; θ) to Y (both (N, l)); θ as (l, 4), from ``start``."""
+        from scipy.optimize import least_squares  # deferred: heavy SciPy import
+
         n = self.nv
         N = V.shape[0]
         theta0 = np.asarray(start, dtype=float).copy()
