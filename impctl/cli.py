@@ -1,9 +1,13 @@
 """``impctl`` command line: run | validate | schema | list | view | identify.
 
-Exit codes: 0 the run's status is ``ok`` (or ``stopped`` by Ctrl-C); 1 it ran and did not succeed
+Exit codes: 0 the run's status is ``ok`` (or ``stopped`` by a signal); 1 it ran and did not succeed
 (``degraded``, ``not_converged``, ``diverged``, ``failed``; see :mod:`impctl.outcome`); 2 it
-could not run: bad input exits with one clear message on stderr (no traceback). A learning
-run stops after the current trial on Ctrl-C and keeps what finished (status ``stopped``).
+could not run: bad input exits with one clear message on stderr (no traceback).
+
+Signals: SIGINT (Ctrl-C), SIGTERM and SIGHUP during ``impctl run`` end the current trial at the
+next control step; what was simulated (the finished trials of a learning run, the part of a
+single run) is written as usual with status ``stopped`` and the command exits 0. A second signal
+aborts at once (exit 130). ``impctl view`` stops its server on any of them.
 
 Identification scenarios (a scenario with an ``identification:`` section) are accepted by
 every command that takes a scenario: ``run`` and ``identify`` identify the robot (same
@@ -13,6 +17,7 @@ outputs), ``validate`` checks the file without generating data; ``--set`` works 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import signal
 import sys
 import time
@@ -22,6 +27,51 @@ from .exceptions import ImpctlError
 from .units import with_unit
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
+STOP_SIGNALS = tuple(s for s in (signal.SIGINT, signal.SIGTERM, getattr(signal, "SIGHUP", None)) if s is not None)
+
+
+@contextlib.contextmanager
+def _stop_on_signals(message: str):
+    """Within the block, the first SIGINT/SIGTERM/SIGHUP sets ``flag["stop"]`` (polled by the run);
+    a second one raises KeyboardInterrupt. Previous handlers are restored afterwards."""
+    flag = {"stop": False}
+
+    def handler(signum, frame):
+        if flag["stop"]:
+            raise KeyboardInterrupt
+        flag["stop"] = True
+        sys.stderr.write(f"\n{signal.Signals(signum).name}: {message} (again to abort)\n")
+        sys.stderr.flush()
+
+    previous = {s: signal.signal(s, handler) for s in STOP_SIGNALS}
+    try:
+        yield flag
+    finally:
+        for s, h in previous.items():
+            signal.signal(s, h)
+
+
+@contextlib.contextmanager
+def _interrupt_on_signals():
+    """SIGTERM and SIGHUP raise KeyboardInterrupt (as SIGINT does), so ``finally`` blocks and
+    atexit handlers run (a live viewer's server is stopped, a results folder unlocked)."""
+
+    def handler(signum, frame):
+        raise KeyboardInterrupt
+
+    previous = {s: signal.signal(s, handler) for s in STOP_SIGNALS if s != signal.SIGINT}
+    try:
+        yield
+    finally:
+        for s, h in previous.items():
+            signal.signal(s, h)
+
+
+def _default_out(name: str, prefix: str = "") -> Path:
+    """results/<prefix><sanitised name>: a scenario name is a label, never a path."""
+    from .limits import safe_name
+
+    return Path("results") / (prefix + safe_name(name))
 
 
 class _Progress:
@@ -69,30 +119,22 @@ def _cmd_run(args) -> int:
         args.source = args.scenario
         return _cmd_identify(args)
 
+    _check_seed(args.seed)
     scenario = load_scenario(args.scenario, args.set or [], seed=args.seed)
-    out = Path(args.out) if args.out else Path("results") / scenario.name
-    interrupted = {"flag": False}
-
-    def on_sigint(signum, frame):
-        if interrupted["flag"] or not scenario.is_learning:
-            raise KeyboardInterrupt
-        interrupted["flag"] = True
-        sys.stderr.write("\ninterrupt: stopping after the current trial (Ctrl-C again to abort)\n")
-
-    previous = signal.signal(signal.SIGINT, on_sigint)
+    out = Path(args.out) if args.out else _default_out(scenario.name)
     progress = _Progress() if scenario.is_learning else None
-    try:
-        result = run_scenario(
-            scenario,
-            out,
-            viewer=False if args.no_viewer else None,
-            progress=progress,
-            should_stop=lambda: interrupted["flag"],
-        )
-    finally:
-        signal.signal(signal.SIGINT, previous)
-        if progress is not None:
-            progress.finish()
+    with _stop_on_signals("stopping the run and saving what was simulated") as flag:
+        try:
+            result = run_scenario(
+                scenario,
+                out,
+                viewer=False if args.no_viewer else None,
+                progress=progress,
+                should_stop=lambda: flag["stop"],
+            )
+        finally:
+            if progress is not None:
+                progress.finish()
     summary = result.summary
     print(f"status: {summary['status']}" + (f" ({summary['status_reason']})" if summary.get("status_reason") else ""))
     metrics = summary["metrics"]
@@ -158,13 +200,18 @@ def _cmd_list(args) -> int:
 def _cmd_view(args) -> int:
     from .viewing import view_results
 
-    url = view_results(Path(args.dir), open_browser=not args.no_browser)
-    print(f"viewer: {url}  (Ctrl-C to stop)")
-    try:
-        while True:
-            time.sleep(1.0)
-    except KeyboardInterrupt:
-        return EXIT_OK
+    with _interrupt_on_signals():
+        try:
+            url = view_results(Path(args.dir), open_browser=not args.no_browser)
+            print(f"viewer: {url}  (Ctrl-C to stop)", flush=True)
+            while True:
+                time.sleep(1.0)
+        except KeyboardInterrupt:
+            return EXIT_OK
+        finally:
+            from .viz.viewer import close_live_viewers
+
+            close_live_viewers()
 
 
 def _cmd_identify(args) -> int:
@@ -172,25 +219,41 @@ def _cmd_identify(args) -> int:
         from .identification import identify_from_source
     except ImportError as exc:
         raise ImpctlError(f"identification is not available: {exc}") from None
+    _check_seed(args.seed)
     source = Path(args.source)
     if not source.is_file():
         from .loading import resolve_scenario_path
 
         source = resolve_scenario_path(args.source)
-    out = Path(args.out) if args.out else Path("results") / f"identify_{source.stem}"
+    out = Path(args.out) if args.out else _default_out(source.stem, "identify_")
     t0 = time.perf_counter()
 
     def progress(phase: str) -> None:  # phases on stderr with the elapsed time: nothing silent
         sys.stderr.write(f"identify [{time.perf_counter() - t0:6.1f} s] {phase}\n")
         sys.stderr.flush()
 
-    summary = identify_from_source(source, out, seed=args.seed, overrides=args.set or [], progress=progress)
+    with _interrupt_on_signals():
+        summary = identify_from_source(
+            source,
+            out,
+            seed=args.seed,
+            overrides=args.set or [],
+            progress=progress,
+            max_log_samples=getattr(args, "max_log_samples", None),
+        )
     progress("done")
     for key, value in summary.items():
         if isinstance(value, (int, float, str)) and not isinstance(value, bool):
             print(f"  {key}: {value}")
+    for warning in summary.get("warnings") or []:
+        print(f"impctl: warning: {warning}", file=sys.stderr)
     print(f"results: {out}/")
     return EXIT_OK
+
+
+def _check_seed(seed) -> None:
+    if seed is not None and not 0 <= seed < 2**63:
+        raise ImpctlError(f"--seed: expected an integer in 0 .. 2**63 - 1, got {seed}")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -247,6 +310,14 @@ def build_parser() -> argparse.ArgumentParser:
                    "--set identification.training.duration_s=10 (repeatable; not for logs)")
     p.add_argument("--seed", type=int, metavar="N",
                    help="override the scenario's seed (a non-negative integer; a log uses no randomness)")
+    p.add_argument(
+        "--max-log-samples",
+        type=int,
+        default=None,
+        metavar="N",
+        help="largest identification data set accepted, in samples (default 200000; about 3.7 kB each in "
+        "the regressor)",
+    )
     p.set_defaults(func=_cmd_identify)
     return parser
 
@@ -269,6 +340,11 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("impctl: interrupted", file=sys.stderr)
         return 130
+    except MemoryError:
+        # a last resort: the limits (impctl.limits) should refuse such input before it allocates
+        print("impctl: error: out of memory: the input asks for more memory than this machine has; "
+              "reduce durations, sample counts or sizes in it", file=sys.stderr)
+        return EXIT_USAGE
 
 
 if __name__ == "__main__":

@@ -25,6 +25,7 @@ from .build import Experiment, build, make_stop_rule
 from .learning.runner import run_trials
 from .outcome import FailureLimits, assess_trial, pick_best_trial, saturation_fraction
 from .schema import Scenario
+from .rundir import RUN_OUTPUTS, RunDirectory
 from .trajectory import Trajectory, _json_default, atomic_write_text, save_trajectories
 from .units import units_of
 
@@ -149,7 +150,23 @@ def run_scenario(
     experiment: Experiment | None = None,
 ) -> RunResult:
     """Build (unless ``experiment``, built from ``scenario``, is given) and run ``scenario``;
-    write results to ``out_dir`` when given."""
+    write results to ``out_dir`` when given.
+
+    ``out_dir`` is owned by this run (:class:`impctl.rundir.RunDirectory`): locked against a
+    concurrent run, cleared of a previous run's outputs, listed in its manifest. ``should_stop()``
+    is polled at every control step: when it turns True (a signal), the current trial ends there
+    (status ``stopped``), and what was simulated is written as usual.
+    """
+    if out_dir is None:
+        return _run_scenario(scenario, None, viewer, plots, progress, should_stop, experiment)
+    out_dir = Path(out_dir)
+    with RunDirectory(out_dir, outputs=RUN_OUTPUTS) as rundir:
+        result = _run_scenario(scenario, out_dir, viewer, plots, progress, should_stop, experiment)
+        rundir.record(*result.files)
+    return result
+
+
+def _run_scenario(scenario, out_dir, viewer, plots, progress, should_stop, experiment) -> RunResult:
     exp = experiment if experiment is not None else build(scenario)
     outputs = scenario.outputs
     viewer = outputs.viewer if viewer is None else viewer
@@ -166,9 +183,6 @@ def run_scenario(
     def assess(traj, record):
         # the task's failure conditions, on the ground truth (after the learner's update)
         return assess_trial(traj, record, limits, task, torque_limit)
-    if out_dir is not None:
-        out_dir = Path(out_dir)
-        out_dir.mkdir(parents=True, exist_ok=True)
 
     def run_trial(k, rng, trial_rng):
         scale = _env_scale(exp, trial_rng)
@@ -181,6 +195,7 @@ def run_scenario(
             rng=rng,
             env_stiffness_scale=scale,
             metadata={**meta, "trial": k, "env_stiffness_scale": scale},
+            should_stop=should_stop,
         )
         # the controller's declared logged quantities (the simulator records them; a simulator
         # that does not is completed here): metrics and plots look quantities up by role
@@ -194,8 +209,8 @@ def run_scenario(
     if exp.learner is None:
         traj = run_trial(1, np.random.default_rng(scenario.seed), np.random.default_rng([scenario.seed, 1]))
         metrics = metrics_of(traj)
-        if traj.status == "diverged":
-            status, reason = "diverged", traj.message
+        if traj.status in ("diverged", "stopped"):  # stopped: a signal; the part simulated is kept
+            status, reason = traj.status, traj.message
         else:
             reasons = assess(traj, metrics)
             status, reason = ("failed", "; ".join(reasons)) if reasons else ("ok", "")

@@ -23,6 +23,7 @@ from impctl._checks import finite_float
 from impctl.exceptions import ImpctlError
 
 __all__ = [
+    "TRIAL_METRIC_NAMES",
     "rms",
     "position_tracking",
     "force_rms_error",
@@ -42,6 +43,25 @@ __all__ = [
 # --------------------------------------------------------------------------------------------------
 # validation helpers
 # --------------------------------------------------------------------------------------------------
+
+
+TRIAL_METRIC_NAMES = (
+    "duration_s",
+    "position_error_rms_m",
+    "position_error_max_m",
+    "joint_error_rms_rad",
+    "joint_error_max_rad",
+    "torque_total_variation_nm",
+    "force_max_n",
+    "force_final_n",
+    "contact_time_s",
+    "force_steady_state_error_n",
+    "force_rms_error_n",
+    "force_overshoot",
+    "force_settling_time_s",
+)
+"""Every numeric per-trial metric the experiment runner reports (``impctl.experiment.trial_metrics``);
+a learner adds its own (``Learner.metric_names``). A ``learner.stop.metric`` must be one of them."""
 
 
 def _array(owner: str, name: str, value: Any) -> np.ndarray:

@@ -184,13 +184,24 @@ def test_exponential_friction_by_nonlinear_least_squares(truth, nominal):
     assert res.names[-1] == "eta4[5]" and res.units[-1] == "s/rad"
 
 
-def test_rank_deficient_data_is_reported(nominal):
+def test_rank_deficient_data_is_reported_and_regularised_towards_the_prior(nominal):
     t = np.arange(0.0, 5.0, 0.01)
     q = np.tile(nominal.q_home, (t.size, 1))  # the robot never moves
     z = np.zeros_like(q)
-    data = IdentificationData(t, q, z, z, np.zeros_like(q))
-    with pytest.raises(IdentificationError, match="do not excite"):
-        identify(data, nominal)
+    m, d = nominal.model, nominal.create_data()
+    tau = np.array([pin.computeGeneralizedGravity(m, d, qk) for qk in q])  # the nominal's statics
+    data = IdentificationData(t, q, z, z, tau)
+    res = identify(data, nominal)
+    assert res.extra["regularized"] is True
+    assert res.warnings and "ill-conditioned" in res.warnings[0]
+    # velocity-dependent columns are never excited: reported by name
+    assert {f"viscous[{j}]" for j in range(6)} <= set(res.extra["unidentifiable"])
+    # the ridge keeps what the data cannot see at the prior (here the nominal, which also explains
+    # the data): the fit reproduces the static torques and stays at the nominal base parameters
+    np.testing.assert_allclose(res.predict_data(data), tau, atol=1e-6 * np.abs(tau).max())
+    names = res.structure.names
+    friction = [i for i, nm in enumerate(names) if nm.startswith(("viscous", "coulomb"))]
+    np.testing.assert_allclose(res.base_params[friction], 0.0, atol=1e-9)  # the prior has no friction
 
 
 # ------------------------------------------------------------------ excitation

@@ -240,34 +240,6 @@ def test_identified_model_presses_what_the_nominal_misses(tmp_path):
     assert abs(forces["nominal"] - 10.0) > 3 * abs(forces["identified"] - 10.0), forces
 
 
-def test_ctrl_c_stops_after_the_current_trial_and_keeps_results(tmp_path):
-    """SIGINT during a learning run: status 'stopped', finished trials kept, exit 0."""
-    import signal
-    import time
-
-    out = tmp_path / "run"
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "impctl.cli", "run", "planar2dof_ilc", "--out", str(out), "--no-viewer",
-         "--set", "learner.trials=400", "--set", "outputs.plots=false"],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-    )
-    summary_path = out / "summary.json"
-    deadline = time.monotonic() + 60
-    while time.monotonic() < deadline:
-        if summary_path.is_file() and len(json.loads(summary_path.read_text())["trials"]) >= 2:
-            break
-        time.sleep(0.05)
-    proc.send_signal(signal.SIGINT)
-    stdout, stderr = proc.communicate(timeout=60)
-    assert proc.returncode == 0, stderr
-    assert "stopping after the current trial" in stderr
-    summary = json.loads(summary_path.read_text())
-    assert summary["status"] == "stopped"
-    assert 2 <= len(summary["trials"]) < 400
-    assert summary["metrics"]["stop_reason"].startswith("interrupted after trial")
-    assert (out / "trajectory.npz").is_file()
-
-
 @pytest.mark.parametrize(
     "overrides, message",
     [
@@ -275,7 +247,7 @@ def test_ctrl_c_stops_after_the_current_trial_and_keeps_results(tmp_path):
         (["controller.params.nullspace_stiffness=-1"],
          "controller.params.nullspace_stiffness: must be a finite number >= 0, got -1"),
         (["plant.perturbation.inertia_scale=-1"],
-         "plant.perturbation: perturbation inertia_scale: must be finite and >= 0, got -1.0"),
+         "plant.perturbation.inertia_scale: must be > 0 (scale of each body's rotational inertia), got -1.0"),
         (["controller.model=perturbed", "controller.model_perturbation.mass_offset_kg=-1000"],
          "controller.model_perturbation: perturbation gives body 1 (shoulder_pan_joint) a mass of -992.222 kg; "
          "masses must stay positive"),

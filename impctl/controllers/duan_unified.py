@@ -69,7 +69,7 @@ from ..duan.variable_impedance import (
     PAPER_WINDOW_S,
     learn_impedance_profile,
 )
-from ..exceptions import InvalidGains, ScenarioError
+from ..exceptions import InvalidGains, ScenarioError, SimulationDiverged
 from ..logged import DAMPING, DESIRED_TOOL_POSITION, GAMMA_MAX_EIG, STIFFNESS, TASK_POSITION_ERROR, Logged
 from .base import Command, Controller, ControllerContext
 
@@ -80,6 +80,27 @@ _DEMO_KINDS: dict[str, Callable[..., Any]] = {
     "placement": demo_mod.placement_teacher,
     "file": demo_mod.load_demonstrations,
 }
+
+
+def _path_divergence(xd, vd, demo_positions, start, dt) -> tuple[int | None, str]:
+    """First sample where the learned desired path x_d leaves the region the DS was learned on, or
+    None. Region (not in the paper; its DS has no guarantee away from the demonstrations, e.g.
+    ``stabilization: none`` from an unseen start): the bounding box of the demonstrations and the
+    start, widened on every side by its diagonal (at least 0.1 m). A non-finite x_d counts too."""
+    pts = np.vstack([*demo_positions, np.atleast_2d(start)])
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    margin = max(float(np.linalg.norm(hi - lo)), 0.1)
+    lo, hi = lo - margin, hi + margin
+    bad = ~np.all(np.isfinite(xd) & (xd >= lo) & (xd <= hi), axis=1) | ~np.all(np.isfinite(vd), axis=1)
+    if not np.any(bad):
+        return None, ""
+    k = int(np.argmax(bad))
+    where = xd[k].tolist() if np.all(np.isfinite(xd[k])) else "not finite"
+    return k, (
+        f"the learned motion diverged: the desired position x_d left the demonstrations' region "
+        f"[{', '.join(f'{a:.3g}' for a in lo)}] .. [{', '.join(f'{b:.3g}' for b in hi)}] m at t = {k * dt:.3f} s "
+        f"(x_d = {where}); the DS is not valid there (try stabilization: clf or constrained_clf)"
+    )
 
 
 def _kind_params(kind: str) -> list[str]:
@@ -245,8 +266,13 @@ class DuanUnified(Controller):
         self.start_position = x0 if start == "current" else self.demonstrations[0].position[0].copy()
         self.dt = float(context.control_dt_s)
         n = int(context.n_steps)
-        xd = rollout(self.motion.field, self.start_position, self.dt, n + 1)
-        vd = self.motion.field(xd)
+        with np.errstate(over="ignore", invalid="ignore"):
+            xd = rollout(self.motion.field, self.start_position, self.dt, n + 1)
+            vd = self.motion.field(xd)
+        self.diverged_at, self.divergence_message = _path_divergence(
+            xd, vd, [d.position for d in self.demonstrations], self.start_position, self.dt
+        )
+        xd, vd = np.nan_to_num(xd), np.nan_to_num(vd)
         ad = np.zeros_like(vd)
         ad[:-1] = np.diff(vd, axis=0) / self.dt            # ẍ_d = ḟ(x_d) along the path
         self.desired_position, self.desired_velocity, self.desired_acceleration = xd, vd, ad
@@ -269,6 +295,8 @@ class DuanUnified(Controller):
     def step(self, t, q, v, setpoint, wrench):
         model, data, fid = self.model, self.data, self.fid
         k = self._index(t)
+        if self.diverged_at is not None and k >= self.diverged_at:
+            raise SimulationDiverged(self.divergence_message, time=t)
         xd, vd, ad = self.desired_position[k], self.desired_velocity[k], self.desired_acceleration[k]
         K, B, gmax = self.profile.at(t)
         pin.computeJointJacobians(model, data, q)

@@ -33,14 +33,16 @@ from .report import validation_metrics, write_report
 from .result import IdentificationResult
 
 
-def identify_from_source(source, out_dir, *, seed=None, overrides=(), progress=None) -> dict:
+def identify_from_source(source, out_dir, *, seed=None, overrides=(), progress=None, max_log_samples=None) -> dict:
     """See :func:`impctl.identification.pipeline.identify_from_source`.
 
     Imported lazily: it runs the simulator.
     """
     from .pipeline import identify_from_source as _impl
 
-    return _impl(source, out_dir, seed=seed, overrides=overrides, progress=progress)
+    return _impl(
+        source, out_dir, seed=seed, overrides=overrides, progress=progress, max_log_samples=max_log_samples
+    )
 
 
 def check_identification_scenario(source, overrides=(), *, seed=None) -> dict:

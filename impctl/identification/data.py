@@ -255,6 +255,14 @@ def _lowpass(x: np.ndarray, cutoff_hz: float | None, fs_hz: float, order: int) -
             f"filter cut-off must be in (0, {nyq:g}) Hz (the Nyquist frequency of {fs_hz:g} Hz data), got {cutoff_hz}"
         )
     sos = sps.butter(order, cutoff_hz / nyq, output="sos")
+    # sosfiltfilt's default edge padding (scipy.signal.sosfiltfilt): the data must be longer
+    n_zeros = min(int((sos[:, 2] == 0).sum()), int((sos[:, 5] == 0).sum()))
+    padlen = 3 * (2 * len(sos) + 1 - n_zeros)
+    if x.shape[0] <= padlen:
+        raise IdentificationError(
+            f"{x.shape[0]} samples are too few for the zero-phase low-pass filter (order {order}, "
+            f"{cutoff_hz:g} Hz): it needs more than {padlen}; record a longer log"
+        )
     return sps.sosfiltfilt(sos, x, axis=0)
 
 
@@ -450,21 +458,43 @@ def _columns(header: list[str], where: str) -> tuple[int, dict[str, dict[int, in
     return t_col, groups, n
 
 
-def load_log(path: str | Path, *, k_t_nmpa=None, cutoff_hz: float | None = 10.0, order: int = 4) -> IdentificationData:
+def load_log(
+    path: str | Path,
+    *,
+    k_t_nmpa=None,
+    cutoff_hz: float | None = 10.0,
+    order: int = 4,
+    max_samples: int | None = None,
+) -> IdentificationData:
     """Read a CSV or NPZ log (see the module docstring) and fill in missing derivatives.
 
     ``k_t_nmpa`` overrides the file's k_t. When q̈ (or q̇) is missing, all signals are low-passed
     (zero phase) and differentiated (:func:`estimate_derivatives`); when both are present the
-    data are used as they are. Raises LogFormatError naming what was expected and what was found.
+    data are used as they are. ``max_samples`` (default :data:`impctl.limits.DEFAULT_MAX_LOG_SAMPLES`)
+    bounds the rows read (checked on the file size before reading, and on the rows). Raises
+    LogFormatError naming what was expected and what was found.
     """
+    from ..limits import DEFAULT_MAX_LOG_SAMPLES, check_log_samples
+
+    max_samples = DEFAULT_MAX_LOG_SAMPLES if max_samples is None else int(max_samples)
     path = Path(path)
     where = str(path)
     if not path.is_file():
         raise LogFormatError(f"{where}: no such file")
+    byte_limit = max_samples * _MAX_BYTES_PER_SAMPLE
     meta: dict[str, str] = {}
     if path.suffix.lower() == ".csv":
-        with path.open(newline="") as fh:
-            lines = fh.read().splitlines()
+        size = path.stat().st_size
+        if size > byte_limit:
+            raise LogFormatError(
+                f"{where}: {size:,} bytes, above the {byte_limit:,} bytes read for a log of at most "
+                f"{max_samples:,} samples; decimate the log or pass --max-log-samples N"
+            )
+        try:
+            with path.open(newline="", encoding="utf-8") as fh:
+                lines = fh.read().splitlines()
+        except UnicodeDecodeError as exc:
+            raise LogFormatError(f"{where}: not a UTF-8 text file ({exc.reason} at byte {exc.start})") from None
         body_start = 0
         for body_start, line in enumerate(lines):  # noqa: B007
             s = line.strip()
@@ -475,17 +505,25 @@ def load_log(path: str | Path, *, k_t_nmpa=None, cutoff_hz: float | None = 10.0,
             key, sep, value = s[1:].partition(":")
             if sep:
                 meta[key.strip()] = value.strip()
-        rows = list(csv.reader(lines[body_start:]))
+        try:
+            rows = list(csv.reader(lines[body_start:]))
+        except csv.Error as exc:
+            raise LogFormatError(f"{where}: not a valid CSV table ({exc})") from None
         rows = [r for r in rows if r and any(c.strip() for c in r)]
         if len(rows) < 2:
             raise LogFormatError(f"{where}: expected a header line and at least one data row")
+        check_log_samples(len(rows) - 1, where, max_samples=max_samples)
         t_col, groups, n = _columns(rows[0], where)
+        widths = {len(r) for r in rows[1:]}
+        if widths != {len(rows[0])}:
+            bad = next(i for i, r in enumerate(rows[1:]) if len(r) != len(rows[0]))
+            raise LogFormatError(
+                f"{where}: data row {bad + 1} has {len(rows[bad + 1])} values, the header names {len(rows[0])}"
+            )
         try:
-            table = np.array([[float(c) for c in r] for r in rows[1:]])
+            table = np.array([[float(c) for c in r] for r in rows[1:]], dtype=float)
         except ValueError as exc:
             raise LogFormatError(f"{where}: non-numeric value in the data rows ({exc})") from None
-        if table.shape[1] != len(rows[0]):
-            raise LogFormatError(f"{where}: rows have {table.shape[1]} values, the header {len(rows[0])} names")
 
         def grab(prefix):
             cols = groups[prefix]
@@ -496,23 +534,7 @@ def load_log(path: str | Path, *, k_t_nmpa=None, cutoff_hz: float | None = 10.0,
         robot = meta.get("robot")
         kt_file = _parse_kt(meta["k_t"], where) if "k_t" in meta else None
     elif path.suffix.lower() == ".npz":
-        with np.load(path, allow_pickle=False) as z:
-            keys = set(z.files)
-            allowed = {"t", "q", "qd", "qdd", "tau", "current", "k_t", "robot"}
-            unknown = keys - allowed
-            if unknown:
-                raise LogFormatError(f"{where}: unknown arrays {sorted(unknown)}; accepted: {sorted(allowed)}")
-            for req in ("t", "q"):
-                if req not in keys:
-                    raise LogFormatError(f"{where}: missing array {req!r}; got {sorted(keys)}")
-            t = np.asarray(z["t"], float)
-            q = np.asarray(z["q"], float)
-            qd = np.asarray(z["qd"], float) if "qd" in keys else None
-            qdd = np.asarray(z["qdd"], float) if "qdd" in keys else None
-            tau = np.asarray(z["tau"], float) if "tau" in keys else None
-            cur = np.asarray(z["current"], float) if "current" in keys else None
-            robot = str(z["robot"]) if "robot" in keys else None
-            kt_file = np.asarray(z["k_t"], float) if "k_t" in keys else None
+        t, q, qd, qdd, tau, cur, robot, kt_file = _read_npz(path, where, byte_limit, max_samples)
         if q.ndim != 2:
             raise LogFormatError(f"{where}: q must have shape (N, n), got {q.shape}")
         n = q.shape[1]
@@ -547,10 +569,65 @@ def load_log(path: str | Path, *, k_t_nmpa=None, cutoff_hz: float | None = 10.0,
         _sample_rate(t, where)  # strictly increasing
         notes["derivatives"] = "from the log"
         return IdentificationData(t, q, qd, qdd, tau, f"log {path.name}", robot, notes)
-    tt, qf, vf, af, tauf, info = estimate_derivatives(t, q, qd, qdd, tau, cutoff_hz=cutoff_hz, order=order)
+    try:
+        tt, qf, vf, af, tauf, info = estimate_derivatives(t, q, qd, qdd, tau, cutoff_hz=cutoff_hz, order=order)
+    except IdentificationError as exc:
+        raise LogFormatError(f"{where}: {exc}") from None
     notes.update(info)
     k = info["trimmed_samples_each_end"]
     return IdentificationData(tt, qf, vf, af, tauf, f"log {path.name}", robot, notes, tau[k : t.size - k])
+
+
+_MAX_BYTES_PER_SAMPLE = 2048  # a CSV row of 19 numbers at 17 digits is ≈ 500 B; an NPZ sample ≈ 300 B
+
+
+def _read_npz(path: Path, where: str, byte_limit: int, max_samples: int):
+    """The arrays of an NPZ log, with their sizes checked before they are decompressed."""
+    import zipfile
+    import zlib
+
+    from ..limits import check_log_samples
+
+    allowed = {"t", "q", "qd", "qdd", "tau", "current", "k_t", "robot"}
+    try:
+        with zipfile.ZipFile(path) as zf:
+            total = sum(info.file_size for info in zf.infolist())
+        if total > byte_limit:
+            raise LogFormatError(
+                f"{where}: its arrays hold {total:,} bytes, above the {byte_limit:,} bytes read for a log of "
+                f"at most {max_samples:,} samples; decimate the log or pass --max-log-samples N"
+            )
+        with np.load(path, allow_pickle=False) as z:
+            keys = set(z.files)
+            unknown = keys - allowed
+            if unknown:
+                raise LogFormatError(f"{where}: unknown arrays {sorted(unknown)}; accepted: {sorted(allowed)}")
+            for req in ("t", "q"):
+                if req not in keys:
+                    raise LogFormatError(f"{where}: missing array {req!r}; got {sorted(keys)}")
+
+            def numeric(name):
+                if name not in keys:
+                    return None
+                arr = z[name]
+                if arr.dtype.kind not in "biuf":
+                    raise LogFormatError(f"{where}: array {name!r} must be numeric, got dtype {arr.dtype}")
+                return np.asarray(arr, float)
+
+            t, q = numeric("t"), numeric("q")
+            qd, qdd, tau, cur, kt_file = (numeric(k) for k in ("qd", "qdd", "tau", "current", "k_t"))
+            robot = None
+            if "robot" in keys:
+                arr = z["robot"]
+                if arr.dtype.kind not in "US" or arr.ndim != 0:
+                    raise LogFormatError(f"{where}: array 'robot' must be one string, got {arr.dtype} {arr.shape}")
+                robot = str(arr)
+    except LogFormatError:
+        raise
+    except (zipfile.BadZipFile, zlib.error, EOFError, OSError, ValueError, KeyError) as exc:
+        raise LogFormatError(f"{where}: not a readable .npz archive ({type(exc).__name__}: {exc})") from None
+    check_log_samples(q.shape[0] if q.ndim else 0, where, max_samples=max_samples)
+    return t, q, qd, qdd, tau, cur, robot, kt_file
 
 
 def save_log(

@@ -31,8 +31,8 @@ Physically consistent fit (``method="physically_consistent"``)
     are fixed and no body drifts to the boundary of consistency (which is at infinite
     log-Cholesky distance); c_k = ‖∂(data residual)/∂θ_k‖ at the start, λ = ``regularization``.
     Start: the standard vector closest to the prior that reproduces the WLS base parameters,
-    moved inside the consistent set body by body. ``least_squares`` ('trf') stops after 600
-    evaluations at most; the result notes say how it ended.
+    moved inside the consistent set body by body. ``least_squares`` ('trf', ftol 1e-4) stops after
+    2000 evaluations at most; ``extra['optimizer']`` says whether it converged (a warning if not).
 
 Masses + centres of mass (``method="roveda_mass_com"``), Roveda eq. (28)
     The paper's procedure: nonlinear least squares (lsqnonlin in the paper, ``least_squares`` here)
@@ -69,6 +69,12 @@ __all__ = [
 ]
 
 METHODS = ("ols", "wls", "physically_consistent", "roveda_mass_com")
+ILL_CONDITIONED_EIG_RATIO = 1e-12
+"""Scaled Gram eigenvalue ratio (smallest / largest) below which the data are ill-conditioned
+(condition number of the scaled regressor above 1e6) and the linear fit is regularised."""
+RIDGE_EIG_RATIO = 1e-8
+"""λ of the fallback ridge fit, relative to the largest scaled Gram eigenvalue (the regularised
+system's condition number is at most 1e4 in the regressor's scale)."""
 FRICTION_CHOICES = ("none", "viscous_coulomb", "exponential")
 
 
@@ -117,31 +123,48 @@ class LinearProblem:
         b = (weights @ self.b)[ind]
         return G, b
 
-    def solve(self, weights: np.ndarray) -> tuple[np.ndarray, dict]:
-        """Weighted LS solution β (r,) and diagnostics (scaled Cholesky factor, conditioning)."""
+    def solve(self, weights: np.ndarray, prior_beta: np.ndarray | None = None) -> tuple[np.ndarray, dict]:
+        """Weighted LS solution β (r,) and diagnostics (scaled Cholesky factor, conditioning).
+
+        Ill-conditioned data (an unexcited column, or scaled eigenvalues below
+        :data:`ILL_CONDITIONED_EIG_RATIO` of the largest: too short or too poor an excitation) fall
+        back to a ridge fit towards ``prior_beta`` (zero if None) on the column-scaled system,
+        (G_s + λ1) x_s = D b + λ x_prior,s with λ = :data:`RIDGE_EIG_RATIO` × the largest
+        eigenvalue; the directions the data cannot see keep their prior values. ``info`` then holds
+        ``regularized: True``, ``ridge`` (λ) and ``unidentifiable`` (the base parameters that carry
+        the unexcited directions).
+        """
         G, b = self.weighted_gram(weights)
         d = np.sqrt(np.diag(G))
-        if np.any(d == 0.0):
-            zero = [self.structure.names[i] for i in np.flatnonzero(d == 0.0)]
-            raise IdentificationError(f"the data do not excite the base parameter(s) {zero}: their columns are zero")
-        D = 1.0 / d
+        excited = d > 0.0
+        d_safe = np.where(excited, d, 1.0)  # an unexcited column: unit scale, held by the ridge
+        D = 1.0 / d_safe
         Gs = G * D[:, None] * D[None, :]
         ev, evec = np.linalg.eigh(Gs)
-        if ev[0] <= 1e-13 * ev[-1]:
-            worst = np.argsort(-np.abs(evec[:, 0]))[:3]
-            raise IdentificationError(
-                "the data do not excite every base parameter (scaled regressor numerically rank-deficient, "
-                f"smallest/largest eigenvalue {ev[0] / ev[-1]:.2e}); the least excited direction involves "
-                f"{[self.structure.names[i] for i in worst]}: use a richer excitation trajectory"
-            )
-        cho = sla.cho_factor(Gs, lower=True)
-        xs = sla.cho_solve(cho, D * b)
+        top = max(float(ev[-1]), 1e-300)
+        ridge = 0.0
+        unidentifiable: list[str] = []
+        if not np.all(excited) or ev[0] <= ILL_CONDITIONED_EIG_RATIO * top:
+            ridge = RIDGE_EIG_RATIO * top
+            weak = np.flatnonzero(ev <= ILL_CONDITIONED_EIG_RATIO * top)
+            involved = np.zeros(len(d), dtype=bool)
+            for i in weak:
+                v = np.abs(evec[:, i])
+                involved |= v >= 0.3 * v.max()
+            involved |= ~excited
+            unidentifiable = [self.structure.names[i] for i in np.flatnonzero(involved)]
+        A = Gs + ridge * np.eye(len(d))
+        cho = sla.cho_factor(A, lower=True)
+        xp = np.zeros(len(d)) if prior_beta is None else np.asarray(prior_beta, float) / D
+        xs = sla.cho_solve(cho, D * b + ridge * xp)
         beta = D * xs
         # one step of iterative refinement on the full residual
         r = self.residuals(beta)
         g = np.zeros(self.W.shape[2])
         for j in range(self.n):
             g += weights[j] * (self.W[:, j, :].T @ r[:, j])
+        if ridge > 0.0:
+            g[self.ind] -= ridge * (beta / D - xp) / D  # the gradient of the ridge term too
         beta = beta + D * sla.cho_solve(cho, D * g[self.ind])
         evG = np.linalg.eigvalsh(G)
         info = {
@@ -151,7 +174,10 @@ class LinearProblem:
             "G": G,
             "b": b,
             "cond": float(np.sqrt(evG[-1] / evG[0])) if evG[0] > 0 else float("inf"),
-            "cond_scaled": float(np.sqrt(ev[-1] / ev[0])),
+            "cond_scaled": float(np.sqrt(ev[-1] / ev[0])) if ev[0] > 0 else float("inf"),
+            "regularized": ridge > 0.0,
+            "ridge": ridge,
+            "unidentifiable": unidentifiable,
         }
         return beta, info
 
@@ -175,16 +201,18 @@ def _joint_sigma(rms: np.ndarray, y: np.ndarray, dof_per_joint: float, N: int) -
     return np.sqrt(np.maximum(var, floor))
 
 
-def _linear(problem: LinearProblem, method: str) -> tuple[np.ndarray, dict, np.ndarray, np.ndarray | None]:
+def _linear(
+    problem: LinearProblem, method: str, prior_beta: np.ndarray | None = None
+) -> tuple[np.ndarray, dict, np.ndarray, np.ndarray | None]:
     n, N = problem.n, problem.N
     r = problem.structure.rank
     ones = np.ones(n)
-    beta, info = problem.solve(ones)
+    beta, info = problem.solve(ones, prior_beta)
     rms = problem.rms_per_joint(beta)
     if method == "wls":
         sigma = _joint_sigma(rms, problem.y, r / n, N)
         weights = 1.0 / sigma**2
-        beta, info = problem.solve(weights)
+        beta, info = problem.solve(weights, prior_beta)
         rms = problem.rms_per_joint(beta)
         cov = problem.covariance(info)
         return beta, info, cov, weights
@@ -264,10 +292,14 @@ def log_cholesky_to_parameters(theta: np.ndarray, with_jacobian: bool = False):
 
 def parameters_to_log_cholesky(pi10: np.ndarray, margin: float = 1e-6) -> np.ndarray:
     """θ of a physically consistent π10; a body on or outside the boundary (J not ≻ 0) is first
-    moved inside by adding (margin·tr J − λ_min)·1 to its pseudo-inertia."""
+    moved inside by adding (margin·s − λ_min)·1 to its pseudo-inertia, s = max(tr J, max |λ|)
+    (the spectral scale: an inconsistent body can have tr J ≤ 0 with large eigenvalues, and a
+    floor relative to tr J alone then leaves J numerically indefinite)."""
     J = pseudo_inertia(pi10)
+    if not np.all(np.isfinite(J)):
+        raise IdentificationError(f"non-finite inertial parameters {np.asarray(pi10).tolist()}")
     lam = np.linalg.eigvalsh(J)
-    floor = margin * max(np.trace(J), 1e-12)
+    floor = margin * max(float(np.trace(J)), float(np.abs(lam).max()), 1e-12)
     if lam[0] < floor:
         J = J + (floor - lam[0]) * np.eye(4)
     E = np.eye(4)[::-1]
@@ -321,11 +353,17 @@ def _reduced(problem: LinearProblem, weights: np.ndarray):
     """(A, z, const): ‖A x − z‖² + const = Σ_j w_j ‖y_j − W_b,j x‖² (A = L_sᵀ diag(1/D))."""
     G, b = problem.weighted_gram(weights)
     d = np.sqrt(np.diag(G))
+    d = np.where(d > 0.0, d, 1.0)
     D = 1.0 / d
     Gs = G * D[:, None] * D[None, :]
-    L = np.linalg.cholesky(Gs)
-    zs = sla.solve_triangular(L, D * b, lower=True)
-    A = L.T * d[None, :]
+    # A_s = Λ^½ Vᵀ on the eigenvectors the data excite (G_s = V Λ Vᵀ): rank-deficient data (the
+    # prior term of the fit then fixes the unseen directions) need no Cholesky factor
+    ev, V = np.linalg.eigh(Gs)
+    keep = ev > 1e-15 * max(float(ev[-1]), 1e-300)
+    sq = np.sqrt(ev[keep])
+    As = sq[:, None] * V[:, keep].T
+    zs = (V[:, keep].T @ (D * b)) / sq
+    A = As * d[None, :]
     return A, zs
 
 
@@ -489,9 +527,14 @@ def _fit_structured(
         method="trf",
         x_scale=1.0,
         xtol=1e-12,
-        ftol=1e-12,
+        # the cost is in units of σ-weighted squared residuals (½χ², whose spread over N·n residuals
+        # is ~√(2Nn) ≫ 1), less the part no parameter can explain: a relative change of 1e-4 is far
+        # below what the data resolve. At ftol 1e-12 the bundled UR10 scenario crept along the
+        # prior's flat valley to the 600-evaluation cap (validation RMS 0.17602 N·m on joint 1 vs
+        # OLS 0.17589); at 1e-4 it converges in 123 evaluations (0.17588), measured
+        ftol=1e-4,
         gtol=1e-10,
-        max_nfev=max_evaluations or 600,
+        max_nfev=max_evaluations or 2000,
     )
     pi, _ = unpack(sol.x, False)
     return pi, K @ pi, sol
@@ -581,6 +624,11 @@ def _exponential(
     return beta, fr, scale * JtJ_inv, sol
 
 
+def _optimizer_report(sol) -> dict:
+    """Whether ``scipy.optimize.least_squares`` converged (status > 0) or stopped at its cap."""
+    return {"converged": bool(sol.status > 0), "evaluations": int(sol.nfev), "message": str(sol.message)}
+
+
 # --------------------------------------------------------------------------------------------------
 # the entry point
 
@@ -617,7 +665,7 @@ def identify(
         prior_friction: viscous_coulomb model whose values are the prior of the friction columns.
         regularization: λ of the prior term of the nonlinear inertial fits.
         structure: a precomputed :func:`base_structure` for the same layout (else computed).
-        max_evaluations: cap on ``least_squares`` evaluations of the nonlinear fits (default 600
+        max_evaluations: cap on ``least_squares`` evaluations of the nonlinear fits (default 2000
             for the inertial fits, 500 for the exponential friction).
     """
     if method not in METHODS:
@@ -640,10 +688,31 @@ def identify(
         structure = base_structure(robot, layout)
     problem = LinearProblem(robot, structure, data)
     linear_method = "wls" if method in ("wls", "physically_consistent", "roveda_mass_com") else "ols"
-    beta, info, cov, weights = _linear(problem, linear_method)
+    prior_robot = prior if prior is not None else robot
+    prior_lin_friction = prior_friction if friction != "exponential" else None
+    prior_beta = structure.K @ layout.parameter_vector(prior_robot, prior_lin_friction)
+    beta, info, cov, weights = _linear(problem, linear_method, prior_beta)
     notes: list[str] = []
+    warnings: list[str] = []
+    extra: dict = {"regularized": bool(info["regularized"]), "unidentifiable": list(info["unidentifiable"])}
     w = weights if weights is not None else np.ones(n)
-    result_kwargs: dict = {}
+    result_kwargs: dict = {"warnings": warnings, "extra": extra}
+    if info["regularized"]:
+        shown = info["unidentifiable"][:8]
+        more = f" and {len(info['unidentifiable']) - len(shown)} more" if len(info["unidentifiable"]) > 8 else ""
+        warnings.append(
+            f"ill-conditioned data ({data.n_samples} samples; condition number of the column-scaled regressor "
+            f"{info['cond_scaled']:.3g}, limit {ILL_CONDITIONED_EIG_RATIO ** -0.5:.0e}): not identifiable from "
+            f"them: {shown}{more}. Fell back to a ridge fit (λ = {RIDGE_EIG_RATIO:g} × the largest scaled "
+            f"eigenvalue) that keeps those directions at the {prior_robot.name} model's values; use a longer or "
+            "richer excitation"
+        )
+    if friction == "exponential" and info["regularized"]:
+        warnings.append(
+            "exponential friction (Roveda eq. (25)) is not fitted on ill-conditioned data: the regularised "
+            "viscous + Coulomb fit is returned instead"
+        )
+        friction = "viscous_coulomb"
 
     if friction == "exponential":
         lin_layout = dataclasses.replace(layout, friction="none", offset=False)
@@ -679,10 +748,11 @@ def identify(
             nonlinear_friction_std_errors=np.sqrt(np.maximum(np.diag(cov_e)[rl:], 0.0)),
             joint_weights=weights,
             notes=notes,
+            warnings=warnings,
+            extra={**extra, "optimizer": _optimizer_report(sol)},
         )
 
     if method in ("physically_consistent", "roveda_mass_com"):
-        prior_robot = prior if prior is not None else robot
         pi_prior = layout.parameter_vector(prior_robot, prior_friction)
         Ic = None
         if method == "roveda_mass_com":
@@ -700,6 +770,12 @@ def identify(
         inconsistent = [j for j in range(n) if not is_physically_consistent(pi[10 * j : 10 * j + 10])]
         if inconsistent:
             notes.append(f"bodies {inconsistent} are on the boundary of physical consistency")
+        extra["optimizer"] = _optimizer_report(sol)
+        if not extra["optimizer"]["converged"]:
+            warnings.append(
+                f"the {method} fit did not converge ({sol.nfev} evaluations: {sol.message}); its parameters are "
+                "those of the last iterate"
+            )
         beta_out = beta_nl
         method_out = method
     else:

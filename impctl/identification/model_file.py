@@ -37,6 +37,12 @@ Format (YAML, version 1)::
     base_parameters: [{name, value, unit}, ...]           # informational
     base_parameters_max_deviation: <float>                # max |K π − β̂| of the file's π
     identification: {method, rank, condition_number, residual_rms_nm, n_samples, source}
+    end: impctl-identified-model      # the last key: a truncated file lacks it
+
+Loading is strict: every key above must be present (``friction: null`` for none) and the ``end``
+key last, so a cut-off file is refused instead of silently losing its armature or friction; every
+mass must be positive and the model's mass matrix positive definite over the joint range (a
+negative inertia that makes it indefinite is refused; see :func:`_check_mass_matrix`).
 """
 
 from __future__ import annotations
@@ -70,6 +76,7 @@ __all__ = [
 
 FORMAT = "impctl-identified-model"
 VERSION = 1
+_REQUIRED_KEYS = ("robot", "joint_names", "bodies", "armature_kgm2", "friction", "identification", "end")
 _METHOD_NAMES = {
     "physically_consistent": "physically_consistent_fit",
     "roveda_mass_com": "roveda_mass_com_fit",
@@ -119,6 +126,41 @@ def _with_armature(robot: RobotModel, armature: np.ndarray) -> RobotModel:
     return dataclasses.replace(robot, model=m)
 
 
+def _check_mass_matrix(path: Path, robot: RobotModel, pi: np.ndarray, names: list[str], n_samples: int = 256) -> None:
+    """Refuse a model whose joint-space mass matrix is not positive definite somewhere in the joint
+    range (checked at q_home and ``n_samples`` Halton points; revolute joints without finite
+    limits span ±π). Single bodies may be physically inconsistent (a minimum-norm correction of
+    OLS base parameters distributes them so) as long as the model's dynamics stay usable."""
+    from scipy.stats import qmc
+
+    m = robot.model
+    lo, hi = np.array(m.lowerPositionLimit, float), np.array(m.upperPositionLimit, float)
+    bad_range = ~np.isfinite(lo) | ~np.isfinite(hi) | (hi - lo > 4 * np.pi) | (hi <= lo)
+    lo, hi = np.where(bad_range, -np.pi, lo), np.where(bad_range, np.pi, hi)
+    qs = np.vstack([robot.q_home, lo + (hi - lo) * qmc.Halton(d=m.nq, scramble=False).random(n_samples + 1)[1:]])
+    data = robot.create_data()
+    for q in qs:
+        M = pin.crba(m, data, q)
+        M = np.triu(M) + np.triu(M, 1).T
+        lam = np.linalg.eigvalsh(M)
+        if not lam[0] > 1e-12 * max(lam[-1], 1e-300):
+            inconsistent = [names[j] for j in range(len(names)) if not is_physically_consistent(pi[10 * j : 10 * j + 10])]
+            raise ModelError(
+                f"{path}: the model's mass matrix is not positive definite at q = {np.round(q, 4).tolist()} rad "
+                f"(smallest eigenvalue {lam[0]:.3g} kg·m²), so a controller cannot use it"
+                + (f"; physically inconsistent bodies: {', '.join(inconsistent)}" if inconsistent else "")
+                + ". Identify with method: physically_consistent"
+            )
+
+
+def _armature(pi: np.ndarray, layout, n: int) -> np.ndarray:
+    """The armature (kg·m²) to write: round-off below zero (|a| < 1e-9, an unexcited or absent
+    armature fitted as ±1e-14) is written as 0 so the file loads; a clearly negative value stays
+    (and is refused on loading)."""
+    arm = np.array(pi[layout.armature_slice], float) if layout.armature else np.zeros(n)
+    return np.where((arm < 0) & (arm > -1e-9), 0.0, arm)
+
+
 def write_model_file(path: str | Path, result: IdentificationResult, nominal: RobotModel, *, source: str = "") -> dict:
     """Write the model file (YAML) and return its content as a dict."""
     layout = result.structure.layout
@@ -152,7 +194,7 @@ def write_model_file(path: str | Path, result: IdentificationResult, nominal: Ro
         "physically_consistent": all(b["physically_consistent"] for b in bodies),
         "accept_physically_inconsistent": False,
         "bodies": bodies,
-        "armature_kgm2": [float(x) for x in (pi[layout.armature_slice] if layout.armature else np.zeros(n))],
+        "armature_kgm2": [float(x) for x in _armature(pi, layout, n)],
         "friction": None if fr is None else friction_to_dict(fr),
         "base_parameters": [
             {"name": nm, "value": float(v), "unit": u}
@@ -167,6 +209,7 @@ def write_model_file(path: str | Path, result: IdentificationResult, nominal: Ro
             "n_samples": int(result.n_samples),
             "source": source,
         },
+        "end": FORMAT,
     }
     atomic_write_text(Path(path), yaml.safe_dump(doc, sort_keys=False, allow_unicode=True))
     return doc
@@ -198,6 +241,13 @@ def load_identified_model(
         )
     if doc.get("version") != VERSION:
         raise ModelError(f"{path}: expected version {VERSION}, got {doc.get('version')!r}")
+    missing = [k for k in _REQUIRED_KEYS if k not in doc]
+    if missing or doc.get("end") != FORMAT:
+        what = f"missing key(s) {', '.join(missing)}" if missing else f"'end' is {doc.get('end')!r}, not {FORMAT!r}"
+        raise ModelError(
+            f"{path}: incomplete identified-model file ({what}); it may be truncated: "
+            "write it again with impctl identify"
+        )
     if doc.get("robot") != nominal_robot.name:
         raise ModelError(
             f"{path}: the model was identified for robot {doc.get('robot')!r}, "
@@ -243,7 +293,7 @@ def load_identified_model(
         warnings.warn(f"{path}: granting a physically inconsistent model ({what})", InconsistentModelWarning,
                       stacklevel=2)
     robot = nominal_robot.with_inertial_parameters(pi)
-    arm = doc.get("armature_kgm2")
+    arm = doc["armature_kgm2"]
     if arm is not None:
         try:
             arm = np.array(arm, dtype=float)
@@ -252,7 +302,8 @@ def load_identified_model(
         if arm.shape != (n,) or not np.all(np.isfinite(arm)) or np.any(arm < 0):
             raise ModelError(f"{path}: armature_kgm2 must be {n} numbers >= 0 kg·m², got {arm.tolist()}")
         robot = _with_armature(robot, arm)
-    fr_doc = doc.get("friction")
+    _check_mass_matrix(path, robot, pi, names)
+    fr_doc = doc["friction"]
     friction = None
     if fr_doc is not None:
         if not isinstance(fr_doc, dict) or "kind" not in fr_doc:

@@ -193,7 +193,7 @@ def check_identification_scenario(source: Path, overrides=(), *, seed: int | Non
 
 
 def identify_from_source(source: Path, out_dir: Path, *, seed: int | None = None, overrides=(),
-                         progress=None) -> dict:
+                         progress=None, max_log_samples: int | None = None) -> dict:
     """Identify a robot from a scenario YAML or a CSV/NPZ log and write every output to ``out_dir``.
 
     ``overrides``: ``KEY=VALUE`` assignments applied to a scenario before it is checked (as
@@ -230,7 +230,7 @@ def identify_from_source(source: Path, out_dir: Path, *, seed: int | None = None
     elif suffix in (".csv", ".npz"):
         if overrides:
             raise ImpctlError(f"{source}: --set applies to scenarios, not to a log")
-        summary = _from_log(source, out_dir, progress)
+        summary = _from_log(source, out_dir, progress, max_log_samples)
     else:
         raise ImpctlError(f"impctl identify: expected a scenario (.yaml) or a log (.csv, .npz), got {str(source)!r}")
     summary["elapsed_s"] = time.perf_counter() - t_start
@@ -246,9 +246,9 @@ def _json_default(obj):
     return str(obj)
 
 
-def _from_log(source: Path, out_dir: Path, progress) -> dict:
+def _from_log(source: Path, out_dir: Path, progress, max_log_samples: int | None = None) -> dict:
     progress(f"data: reading the log {source}")
-    data = load_log(source)
+    data = load_log(source, max_samples=max_log_samples)  # bounded: impctl.limits
     if not data.robot:
         raise LogFormatError(
             f"{source}: the log does not name its robot; add a '# robot: <name>' line (CSV) or a 'robot' array (NPZ)"

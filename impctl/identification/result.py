@@ -54,6 +54,8 @@ class IdentificationResult:
         n_samples: number of training samples. joint_weights: the WLS weights 1/σ_j² (n,) or None.
         covariance: covariance of ``params`` (len(params), len(params)).
         notes: free-form remarks (clipped friction, standard-error approximations, ...).
+        extra: diagnostics: ``regularized`` (bool), ``unidentifiable`` (base parameter names),
+            ``optimizer`` ({converged, evaluations, message}) of a nonlinear fit.
     """
 
     robot: RobotModel
@@ -73,6 +75,9 @@ class IdentificationResult:
     joint_weights: np.ndarray | None = None
     notes: list[str] = field(default_factory=list)
     extra: dict = field(default_factory=dict)
+    warnings: list[str] = field(default_factory=list)
+    """Problems a user must know about (ill-conditioned data and the regularised fallback, a
+    nonlinear fit that did not converge); empty for a clean identification."""
 
     # -- parameters
     @property

@@ -55,6 +55,11 @@ class Learner(ABC):
     registered_name: ClassVar[str]  # set by impctl.registry.register
     needs_logged: ClassVar[tuple[str, ...]] = ()
 
+    metric_names: tuple[str, ...] | None = None
+    """Names of the per-trial metrics :meth:`update` may return (a ``learner.stop.metric`` is
+    checked against them and the runner's standard metrics at validation); None: not declared,
+    the name is then checked after the first trial."""
+
     def __init__(self, context: LearnerContext):
         self.context = context
 

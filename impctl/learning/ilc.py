@@ -28,6 +28,7 @@ class PTypeILC(Learner):
     """Params: gain_p (N·m/rad), gain_d (N·m·s/rad), lead_steps (samples), q_filter_cutoff_hz
     (Hz or None), q_filter_order. A diverged trial restores the last profile that did not
     diverge and halves both gains (the update overshot)."""
+    metric_names = ("ilc_update_norm_nm", "ilc_gain_scale_halved")
 
     requires = (AcceptsFeedforward,)
 

@@ -88,6 +88,21 @@ def li_ge_trial_metrics(trajectory) -> dict:
 
 class _LiGeLearnerBase(Learner):
     controller_class: type = object
+    metric_names = (
+        "impedance_error_max_nm",
+        "impedance_error_rms_nm",
+        "task_position_error_max_m",
+        "task_position_error_rms_m",
+        "task_position_error_max_rad",
+        "task_position_error_rms_rad",
+        "z_bar_max_radps",
+        "z_bar_rms_radps",
+        "switching_torque_max_nm",
+        "torque_total_variation_nm",
+        "profile_change_max",
+        "b_hat_max",
+        "bounds_max",
+    )
     name = ""
 
     def __init__(

@@ -79,7 +79,9 @@ def run_trials(
     trial) and ``trial_rng`` (per-trial variations); trial_metrics(traj) gives the runner's
     standard metrics; the learner's update adds its own. ``retain(k, best)`` (after trial k,
     with the best trial so far by the stop metric) names the trials whose trajectories stay in
-    memory; None keeps every trial. ``should_stop()`` is polled after each trial (Ctrl-C).
+    memory; None keeps every trial. ``should_stop()`` is polled after each trial (a signal); a trial
+    that ``run_trial`` returns with status ``"stopped"`` (interrupted mid-way) is kept with its
+    metrics, is not given to the learner, and ends the run with status ``"stopped"``.
     ``assess(traj, record)`` lists the task failure conditions a trial met (evaluation on the
     ground truth, after the learner's update: the learner never sees it). Each record gets
     ``status`` (ok | failed | diverged, :mod:`impctl.outcome`) and ``reason``; the trajectory's
@@ -97,6 +99,18 @@ def run_trials(
         if traj.message:
             record["message"] = traj.message
         record.update(trial_metrics(traj))
+        if traj.status == "stopped":
+            # interrupted mid-trial (a signal): keep its samples and metrics, but the learner does
+            # not learn from a partial trial and no stopping rule or assessment looks at it
+            if traj.message:
+                record["reason"] = traj.message
+            result.trials.append(record)
+            result.trajectories[k] = traj
+            if on_trial is not None:
+                on_trial(record)
+            result.status = "stopped"
+            result.stop_reason = f"interrupted during trial {k} (t = {record.get('duration_s', 0.0):.3f} s)"
+            break
         learned = learner.update(k, traj) or {}
         learner_stop = bool(learned.pop("stop", False))
         learner_reason = learned.pop("stop_reason", "")

@@ -301,8 +301,15 @@ class Simulator:
         rng: np.random.Generator,
         env_stiffness_scale: float = 1.0,
         metadata: dict | None = None,
+        should_stop=None,
     ) -> Trajectory:
         """Simulate one trial of ``duration_s`` from (q0, v0); returns the recorded :class:`Trajectory`.
+
+        ``should_stop()`` (optional) is polled before every control step; when it returns True the
+        trial ends there with status ``"stopped"`` and keeps the samples recorded so far (a signal
+        handler sets it). A controller that fails numerically (``LinAlgError``) or declares its own
+        divergence (raises :class:`SimulationDiverged`) ends the trial ``"diverged"`` like an
+        exploding state, keeping the samples before the failing step.
 
         A loop over :meth:`reset` and :meth:`step`: the controller sees each
         :class:`Observation` (measured joints and wrench) and the reference's setpoint.
@@ -342,6 +349,10 @@ class Simulator:
 
         k = 0
         for k in range(n_steps):
+            if should_stop is not None and should_stop():
+                self._status, self._message = "stopped", f"stopped by request at t = {log_t[k]:.4f} s (signal)"
+                k -= 1
+                break
             log_q[k] = self._q
             log_v[k] = self._v
             log_pos[k] = self._pos
@@ -363,6 +374,15 @@ class Simulator:
                     raise
                 self._status = "diverged"
                 self._message = f"controller diverged at t = {log_t[k]:.4f} s: {exc}"
+                k -= 1
+                break
+            except (np.linalg.LinAlgError, FloatingPointError, ZeroDivisionError) as exc:
+                # a controller's numerics failing (a singular matrix at a singular pose, after the
+                # state ran away) is the closed loop diverging, not a program error
+                self._status = "diverged"
+                self._message = f"controller failed at t = {log_t[k]:.4f} s: {type(exc).__name__}: {exc}"
+                if self.divergence == "raise":
+                    raise SimulationDiverged(self._message, time=float(log_t[k])) from exc
                 k -= 1
                 break
             if info:

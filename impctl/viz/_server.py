@@ -43,8 +43,26 @@ def main(argv=None) -> int:
     bridge = _make_bridge(args.host)
     print(f"zmq_url={bridge.zmq_url}", flush=True)
     print(f"web_url={bridge.web_url}", flush=True)
+    _exit_with_parent()
     bridge.run()
     return 0
+
+
+def _exit_with_parent(period_s: float = 1.0) -> None:
+    """Stop serving when the process that started this server is gone (killed with SIGKILL, or
+    a crash that skipped its clean-up): the server is never left listening as an orphan."""
+    import os
+    import threading
+
+    parent = os.getppid()
+
+    def watch():
+        while True:
+            if os.getppid() != parent:  # re-parented: the starter has died
+                os._exit(0)
+            threading.Event().wait(period_s)
+
+    threading.Thread(target=watch, name="impctl-parent-watch", daemon=True).start()
 
 
 if __name__ == "__main__":

@@ -837,6 +837,12 @@ def _close_all() -> None:
         url.close()
 
 
+def close_live_viewers() -> None:
+    """Stop every live viewer server this process started (also done at exit)."""
+    _close_all()
+    _LIVE.clear()
+
+
 def _loopback_host(host: str) -> str:
     if host == "localhost":
         return "127.0.0.1"
