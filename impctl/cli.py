@@ -329,7 +329,8 @@ def main(argv: list[str] | None = None) -> int:
     except SystemExit as exc:  # argparse already printed its usage message
         return int(exc.code) if isinstance(exc.code, int) else EXIT_USAGE
     try:
-        return args.func(args)
+        with _interrupt_on_signals():  # SIGTERM/SIGHUP unwind like Ctrl-C (finally blocks, atexit)
+            return args.func(args)
     except ImpctlError as exc:
         print(f"impctl: error: {exc}", file=sys.stderr)
         return EXIT_USAGE

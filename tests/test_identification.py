@@ -11,7 +11,7 @@ import pinocchio as pin
 import pytest
 import yaml
 
-from impctl.exceptions import IdentificationError, LogFormatError, ModelError
+from impctl.exceptions import LogFormatError, ModelError
 from impctl.friction import Exponential, ViscousCoulomb
 from impctl.identification import (
     FourierReference,

@@ -37,8 +37,9 @@ def run_cli(*argv: str) -> tuple[int, str, str]:
 def refused(*argv: str) -> str:
     code, _, err = run_cli(*argv)
     assert code == 2, err
-    assert err.startswith("impctl: error: ") and err.count("\n") == 1, err
-    return err
+    lines = [ln for ln in err.splitlines() if not ln.startswith("identify [")]  # progress lines of identify
+    assert len(lines) == 1 and lines[0].startswith("impctl: error: "), err
+    return lines[0]
 
 
 # ------------------------------------------------------------------ sample limits
@@ -220,7 +221,11 @@ def test_identify_never_overwrites_its_input_log(logs, tmp_path):
 def test_log_cholesky_start_of_a_strongly_inconsistent_body():
     """The bundled identification with inverse-dynamics data and 10 s phases crashed with
     'Matrix is not positive definite': a start body with tr(J) <= 0 but large eigenvalues."""
-    from impctl.identification.least_squares import log_cholesky_to_parameters, parameters_to_log_cholesky, pseudo_inertia
+    from impctl.identification.least_squares import (
+        log_cholesky_to_parameters,
+        parameters_to_log_cholesky,
+        pseudo_inertia,
+    )
 
     pi = np.array([2.0, 0.1, -0.3, 0.2, -5.0, 0.4, -3.0, 0.1, 0.2, 1.0])  # negative inertias, tr J < 0
     assert np.trace(pseudo_inertia(pi)) < 0
@@ -417,7 +422,10 @@ def test_a_single_run_keeps_the_part_it_simulated(tmp_path):
     out = tmp_path / "single"
     proc = _start(["run", "quickstart", "--no-viewer", "--set", "outputs.plots=false",
                    "--set", "simulation.duration_s=200.0"], out)
-    time.sleep(6.0)  # imports and the build take a few seconds on a loaded machine; then it simulates
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and not (out / ".impctl-run.json").exists():
+        time.sleep(0.05)  # the folder is taken when the simulation starts (after imports and the build)
+    time.sleep(1.0)
     proc.send_signal(signal.SIGTERM)
     stdout, stderr = proc.communicate(timeout=60)
     assert proc.returncode == 0, stderr

@@ -279,4 +279,4 @@ def test_unwritable_output_is_exit_2(tmp_path, capsys):
     blocker.write_text("")
     err = cli_error(["run", str(QUICKSTART), "--out", str(blocker), "--no-viewer", "--set", "simulation.duration_s=0.1"],
                     capsys)
-    assert err == f"impctl: error: cannot write results: {blocker}: File exists"
+    assert err == f"impctl: error: results folder {blocker} exists and is not a folder; choose another --out"

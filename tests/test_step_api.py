@@ -34,7 +34,8 @@ def _run(name, monkeypatch, use_frozen):
         scenario = load_scenario(name, [*overrides, "learner.trials=2", "learner.keep_trials=all"])
     with monkeypatch.context() as m:
         if use_frozen:
-            m.setattr(Simulator, "run", frozen_run)
+            # the frozen loop predates run()'s should_stop (signals): accepted and unused here
+            m.setattr(Simulator, "run", lambda self, *a, should_stop=None, **kw: frozen_run(self, *a, **kw))
         return run_scenario(scenario)
 
 

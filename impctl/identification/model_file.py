@@ -77,6 +77,12 @@ __all__ = [
 FORMAT = "impctl-identified-model"
 VERSION = 1
 _REQUIRED_KEYS = ("robot", "joint_names", "bodies", "armature_kgm2", "friction", "identification", "end")
+_KNOWN_KEYS = (
+    "format", "version", "robot", "joint_names", "parameter_order", "parameter_units", "inertia_reference",
+    "standard_parameters_method", "bodies", "armature_kgm2", "friction", "base_parameters",
+    "base_parameters_max_deviation", "identification", "end",
+)
+_BODY_KEYS = ("joint", "parameters", "mass_kg", "com_m", "physically_consistent")
 _METHOD_NAMES = {
     "physically_consistent": "physically_consistent_fit",
     "roveda_mass_com": "roveda_mass_com_fit",
@@ -144,7 +150,9 @@ def _check_mass_matrix(path: Path, robot: RobotModel, pi: np.ndarray, names: lis
         M = np.triu(M) + np.triu(M, 1).T
         lam = np.linalg.eigvalsh(M)
         if not lam[0] > 1e-12 * max(lam[-1], 1e-300):
-            inconsistent = [names[j] for j in range(len(names)) if not is_physically_consistent(pi[10 * j : 10 * j + 10])]
+            inconsistent = [
+                names[j] for j in range(len(names)) if not is_physically_consistent(pi[10 * j : 10 * j + 10])
+            ]
             raise ModelError(
                 f"{path}: the model's mass matrix is not positive definite at q = {np.round(q, 4).tolist()} rad "
                 f"(smallest eigenvalue {lam[0]:.3g} kg·m²), so a controller cannot use it"
@@ -241,6 +249,9 @@ def load_identified_model(
         )
     if doc.get("version") != VERSION:
         raise ModelError(f"{path}: expected version {VERSION}, got {doc.get('version')!r}")
+    unknown = [str(k) for k in doc if k not in _KNOWN_KEYS]
+    if unknown:
+        raise ModelError(f"{path}: unknown key(s) {', '.join(unknown)}; accepted: {', '.join(_KNOWN_KEYS)}")
     missing = [k for k in _REQUIRED_KEYS if k not in doc]
     if missing or doc.get("end") != FORMAT:
         what = f"missing key(s) {', '.join(missing)}" if missing else f"'end' is {doc.get('end')!r}, not {FORMAT!r}"
@@ -262,6 +273,9 @@ def load_identified_model(
         raise ModelError(f"{path}: expected 'bodies' with {n} entries (one per joint), got {bodies!r:.80}")
     params = []
     for j, body in enumerate(bodies):
+        if isinstance(body, dict) and any(k not in _BODY_KEYS for k in body):
+            bad = [str(k) for k in body if k not in _BODY_KEYS]
+            raise ModelError(f"{path}: bodies[{j}]: unknown key(s) {', '.join(bad)}; accepted: {', '.join(_BODY_KEYS)}")
         p = body.get("parameters") if isinstance(body, dict) else None
         if not isinstance(p, list) or len(p) != 10:
             raise ModelError(
