@@ -157,7 +157,8 @@ def consistent_folder(out: Path) -> list[str]:
 
         summary = json.loads((out / "summary.json").read_text())
         for key, traj in load_trajectories(out / "trajectory.npz").items():
-            if traj.metadata.get("seed") != summary.get("seed") or traj.metadata.get("scenario") != summary["scenario"]["name"]:
+            same = traj.metadata.get("seed") == summary.get("seed")
+            if not same or traj.metadata.get("scenario") != summary["scenario"]["name"]:
                 problems.append(f"trajectory {key!r} from another run")
     return problems
 
@@ -351,10 +352,11 @@ def main() -> int:
         counts["cases"] += 1
         by_kind[case.kind]["cases"] += 1
         if args.verbose:
-            print(f"{i} {res['elapsed']:6.2f} s exit {res['code']} {case.description[:100]} {problems}", file=sys.stderr,
-                  flush=True)
+            print(f"{i} {res['elapsed']:6.2f} s exit {res['code']} {case.description[:100]} {problems}",
+                  file=sys.stderr, flush=True)
         for p in problems:
-            label = p.split(":")[0] if not p.startswith(("run:", "identify:")) else p.split(":")[0] + ": " + p.split(":")[1].strip().split(" ")[0]
+            head, _, rest = p.partition(":")
+            label = head if head not in ("run", "identify") else f"{head}: {rest.strip().split(' ')[0]}"
             counts[label] += 1
             by_kind[case.kind][label] += 1
             if len(examples[label]) < args.show:
@@ -398,7 +400,8 @@ def main() -> int:
 
     elapsed = time.monotonic() - t_start
     print(f"\nimpctl fuzzing, seed {args.seed}, {elapsed:.0f} s, peak RSS of a case {peak / 1e6:.0f} MB\n")
-    print("| input cases | tracebacks | other exits | hangs | > 2 GB | wrong accepts | bad messages | runs | run problems |")
+    print("| input cases | tracebacks | other exits | hangs | > 2 GB | wrong accepts | bad messages | runs "
+          "| run problems |")
     print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     other = sum(v for k, v in counts.items() if k.startswith("exit"))
     msgs = sum(v for k, v in counts.items() if "error lines" in k or "error message" in k)
@@ -406,7 +409,8 @@ def main() -> int:
     print(f"| {counts['cases']} | {counts['traceback']} | {other} | {counts['hang']} | {counts['memory']} | "
           f"{counts['wrong accept']} | {msgs} | {counts['runs']} | {runp} |")
     print("\nby input kind: " + ", ".join(f"{k}: {dict(v)}" for k, v in by_kind.items()))
-    sig_cases = sum(v for k, v in fault.items() if k.endswith(" cases") and k.split()[0] in ("SIGINT", "SIGTERM", "SIGHUP"))
+    sig_cases = sum(v for k, v in fault.items()
+                    if k.endswith(" cases") and k.split()[0] in ("SIGINT", "SIGTERM", "SIGHUP"))
     lost = sum(v for k, v in fault.items() if k.endswith("data lost"))
     print("\n| signal cases | data lost | concurrent runs | runs mixed | view signals | servers orphaned |")
     print("|---:|---:|---:|---:|---:|---:|")
@@ -422,8 +426,8 @@ def main() -> int:
         for e in ex[: args.show]:
             print("   ", e)
     shutil.rmtree(work, ignore_errors=True)
-    bad = sum(v for k, v in counts.items() if k not in ("cases", "runs")) + lost + fault["runs mixed"] + fault[
-        "view server orphaned"]
+    bad = sum(v for k, v in counts.items() if k not in ("cases", "runs"))
+    bad += lost + fault["runs mixed"] + fault["view server orphaned"]
     return 0 if bad == 0 else 1
 
 

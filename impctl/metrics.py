@@ -52,6 +52,7 @@ TRIAL_METRIC_NAMES = (
     "joint_error_rms_rad",
     "joint_error_max_rad",
     "torque_total_variation_nm",
+    "saturation_fraction",
     "force_max_n",
     "force_final_n",
     "contact_time_s",

@@ -109,7 +109,7 @@ def test_declared_metric_names_cover_what_learners_report(tmp_path):
     from impctl.metrics import TRIAL_METRIC_NAMES
     from impctl.scenario import load_scenario
 
-    runner_keys = {"k", "status", "message", "controller"}
+    runner_keys = {"k", "status", "message", "reason", "controller"}
     for name in ("planar2dof_ilc", "li_ge_free", "ur10_friction_learning", "ur10_force_tracking"):
         raw = yaml.safe_load(SCENARIOS[name].read_text())
         duration = min(float(raw["simulation"]["duration_s"]), 1.0 if name != "ur10_force_tracking" else 2.0)
@@ -142,6 +142,9 @@ def test_truncated_or_damaged_model_file_is_refused(tmp_path):
 
     ur10 = load_robot("ur10")
     path = _model_file(tmp_path)
+    doc = yaml.safe_load(path.read_text())
+    doc["accept_physically_inconsistent"] = True  # the WLS file's bodies are inconsistent; M(q) is fine
+    path.write_text(yaml.safe_dump(doc, sort_keys=False))
     robot, friction = load_identified_model(path, ur10)  # the intact file loads
     assert friction is not None
     text = path.read_text()
@@ -153,7 +156,13 @@ def test_truncated_or_damaged_model_file_is_refused(tmp_path):
     doc = yaml.safe_load(text)
     doc["bodies"][5]["parameters"][9] = -10.0  # Izz of the last body: a negative inertia
     path.write_text(yaml.safe_dump(doc, sort_keys=False))
-    with pytest.raises(ModelError, match="mass matrix is not positive definite at q = .*physically inconsistent bodies: wrist_3_joint"):
+    # even where inconsistent bodies are granted, a mass matrix that is not positive definite is not
+    with pytest.raises(ModelError, match="mass matrix is not positive definite at q = .*physically inconsistent "
+                       "bodies: .*wrist_3_joint"):
+        load_identified_model(path, ur10)
+    doc["accept_physically_inconsistent"] = False
+    path.write_text(yaml.safe_dump(doc, sort_keys=False))
+    with pytest.raises(ModelError, match=r"physically inconsistent inertial parameters \(.*bodies\[5\] \(wrist_3_joint\)"):
         load_identified_model(path, ur10)
 
 

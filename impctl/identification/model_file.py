@@ -79,7 +79,8 @@ VERSION = 1
 _REQUIRED_KEYS = ("robot", "joint_names", "bodies", "armature_kgm2", "friction", "identification", "end")
 _KNOWN_KEYS = (
     "format", "version", "robot", "joint_names", "parameter_order", "parameter_units", "inertia_reference",
-    "standard_parameters_method", "bodies", "armature_kgm2", "friction", "base_parameters",
+    "standard_parameters_method", "physically_consistent", "accept_physically_inconsistent", "bodies",
+    "armature_kgm2", "friction", "base_parameters",
     "base_parameters_max_deviation", "identification", "end",
 )
 _BODY_KEYS = ("joint", "parameters", "mass_kg", "com_m", "physically_consistent")
