@@ -57,6 +57,16 @@ ADDRESS_LIMIT = 6 * 1024**3  # RLIMIT_AS of a child (virtual: numpy/BLAS reserve
 
 def run_forked(argv: list[str], cwd: Path, timeout_s: float) -> dict:
     """Run impctl's main(argv) in a forked child: exit code, stderr, peak RSS (bytes), hang flag."""
+    pid, t0 = spawn(argv, cwd)
+    while True:
+        res = reap(pid, t0, cwd, timeout_s)
+        if res is not None:
+            return res
+        time.sleep(0.005)
+
+
+def spawn(argv: list[str], cwd: Path) -> tuple[int, float]:
+    """Fork a child running impctl's main(argv) in ``cwd`` (stderr to cwd/.stderr)."""
     err_path = cwd / ".stderr"
     pid = os.fork()
     if pid == 0:  # child
@@ -80,18 +90,20 @@ def run_forked(argv: list[str], cwd: Path, timeout_s: float) -> dict:
             with contextlib.suppress(Exception):
                 sys.stderr.flush()
             os._exit(code if isinstance(code, int) else 3)
-    t0 = time.monotonic()
+    return pid, time.monotonic()
+
+
+def reap(pid: int, t0: float, cwd: Path, timeout_s: float) -> dict | None:
+    """The child's result when it has ended (killed after ``timeout_s``: a hang), else None."""
+    err_path = cwd / ".stderr"
     hang = False
-    while True:
-        wpid, status, usage = os.wait4(pid, os.WNOHANG)
-        if wpid:
-            break
-        if time.monotonic() - t0 > timeout_s:
-            os.kill(pid, signal.SIGKILL)
-            wpid, status, usage = os.wait4(pid, 0)
-            hang = True
-            break
-        time.sleep(0.005)
+    wpid, status, usage = os.wait4(pid, os.WNOHANG)
+    if not wpid:
+        if time.monotonic() - t0 <= timeout_s:
+            return None
+        os.kill(pid, signal.SIGKILL)
+        wpid, status, usage = os.wait4(pid, 0)
+        hang = True
     code = os.waitstatus_to_exitcode(status)
     stderr = err_path.read_text(errors="replace") if err_path.exists() else ""
     return {"code": code, "stderr": stderr, "rss": usage.ru_maxrss * 1024, "hang": hang,
@@ -131,6 +143,7 @@ def cheapened(name: str, raw: dict) -> dict:
             raw["identification"][phase]["duration_s"] = 4.0
         raw["identification"]["data"]["source"] = "inverse_dynamics"
         raw["identification"]["model"]["compare"] = []
+        raw["identification"]["model"]["method"] = "wls"
     return raw
 
 
@@ -288,6 +301,7 @@ def main() -> int:
     parser.add_argument("--run-share", type=float, default=0.03, help="share of accepted scenarios also run")
     parser.add_argument("--show", type=int, default=3, help="examples printed per problem kind")
     parser.add_argument("--verbose", action="store_true", help="one line per case on stderr")
+    parser.add_argument("--workers", type=int, default=2, help="cases run at once")
     args = parser.parse_args()
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     rnd = random.Random(args.seed)
@@ -303,6 +317,10 @@ def main() -> int:
         raw, text = load_bundled(name)
         raw = cheapened(name, raw)
         bases[name] = (raw, yaml.safe_dump(raw, sort_keys=False) if "identification" in raw else text)
+    # every bundled scenario is fuzzed; the ones whose build takes seconds (Duan's learning from
+    # demonstrations, the identification) get a smaller share of the cases
+    heavy = {"duan_doll_box": 1, "duan_placement": 2, "ur10_identification": 1}
+    weighted_names = [n for n in names for _ in range(heavy.get(n, 8))]
     work = Path(tempfile.mkdtemp(prefix="impctl_fuzz_"))
     counts = Counter()
     by_kind: dict[str, Counter] = defaultdict(Counter)
@@ -311,28 +329,27 @@ def main() -> int:
     peak = 0
     from hypothesis import HealthCheck, Phase, given, seed, settings
 
-    state = {"i": 0}
+    cases: list[Case] = []
 
     @seed(args.seed)
     @settings(max_examples=args.cases, database=None, deadline=None, phases=[Phase.generate],
               suppress_health_check=list(HealthCheck))
     @given(st.data())
     def one_case(data):
-        nonlocal peak
-        i = state["i"]
-        state["i"] += 1
         if data.draw(st.floats(0, 1)) < 0.80:
-            name = names[data.draw(st.integers(0, len(names) - 1))]
-            case = scenario_case(data, name, *bases[name])
+            name = data.draw(st.sampled_from(weighted_names))
+            cases.append(scenario_case(data, name, *bases[name]))
         else:
-            case = log_case_(data)
-        d = work / f"c{i % 4}"
-        shutil.rmtree(d, ignore_errors=True)
-        d.mkdir()
-        for fname, blob in case.files.items():
-            (d / fname).write_bytes(blob)
-        argv = [a.replace("{dir}", str(d)) for a in case.argv]
-        res = run_forked(argv, d, timeout_for(case))
+            cases.append(log_case_(data))
+
+    one_case()
+    print(f"[{time.monotonic() - t_start:7.1f} s] {len(cases)} cases drawn", file=sys.stderr, flush=True)
+    running: dict[int, tuple] = {}
+    free_slots = list(range(args.workers))
+    queue = list(enumerate(cases))
+
+    def finish(i, case, d, res):
+        nonlocal peak
         peak = max(peak, res["rss"])
         problems = [] if res["hang"] else check_outcome(res["code"], res["stderr"], case)
         if res["hang"]:
@@ -362,12 +379,30 @@ def main() -> int:
             if len(examples[label]) < args.show:
                 tail = res["stderr"].strip().splitlines()[-1:] if res["stderr"].strip() else [""]
                 examples[label].append(f"{case.description} -> exit {res['code']}: {tail[0][:300]}")
-        if (i + 1) % 100 == 0:
+        if counts["cases"] % 100 == 0:
             el = time.monotonic() - t_start
             bad = sum(v for k, v in counts.items() if k not in ("cases", "runs"))
-            print(f"[{el:7.1f} s] {i + 1}/{args.cases} cases, {bad} problems", file=sys.stderr, flush=True)
+            print(f"[{el:7.1f} s] {counts['cases']}/{len(cases)} cases, {bad} problems", file=sys.stderr, flush=True)
 
-    one_case()
+    while queue or running:
+        while queue and free_slots:
+            i, case = queue.pop(0)
+            slot = free_slots.pop()
+            d = work / f"c{slot}"
+            shutil.rmtree(d, ignore_errors=True)
+            d.mkdir()
+            for fname, blob in case.files.items():
+                (d / fname).write_bytes(blob)
+            argv = [a.replace("{dir}", str(d)) for a in case.argv]
+            pid, t0 = spawn(argv, d)
+            running[pid] = (i, case, d, t0, slot)
+        for pid, (i, case, d, t0, slot) in list(running.items()):
+            res = reap(pid, t0, d, timeout_for(case))
+            if res is not None:
+                del running[pid]
+                finish(i, case, d, res)
+                free_slots.append(slot)
+        time.sleep(0.005)
 
     # faults: signals, concurrent runs, the viewer
     fault = Counter()

@@ -213,11 +213,11 @@ def npz_bytes(**arrays) -> bytes:
 @st.composite
 def log_case(draw):
     """(file name, bytes, description) of a mutated CSV or NPZ log."""
-    n = draw(st.sampled_from([800, 40, 3, 1]))
+    n = draw(st.sampled_from([800, 300, 40, 3, 1]))
     t, q, tau = good_log_arrays(n, seed=draw(st.integers(0, 3)))
     fmt = draw(st.sampled_from(["csv", "npz"]))
     op = draw(st.sampled_from(["none", "nan", "shuffle", "drop_col", "truncate", "text", "dtype", "rename",
-                               "shape", "robot", "huge_t", "non_utf8"]))
+                               "shape", "robot", "huge_t", "non_utf8", "nan", "truncate", "text"]))
     desc = f"{fmt} n={n} {op}"
     if fmt == "csv":
         text = csv_text(t, q, tau, robot=draw(st.sampled_from(["ur10", "ur10", "nope", ""])))

@@ -333,7 +333,7 @@ class RovedaFrictionLearner(_FrictionLearnerBase):
     USED in the trial), S, diverged, G_scale (product of the λ reductions), P_E and P_mapped
     (P of both signals, for comparisons across signals).
     """
-    metric_names = ("iteration", "P", "R", "F_p", "S", "diverged", "G_scale", "P_E", "P_mapped")
+    metric_names = ("iteration", "P", "R", "F_p", "S", "diverged", "divergence_reason", "G_scale", "P_E", "P_mapped")
 
     def __init__(self, context: LearnerContext, initial_params: str | dict | list = "roveda_table_iv",
                  prior_params: str | dict | list = "initial", eta4_s_per_rad: float = 100.0,
@@ -398,7 +398,7 @@ class FrictionLeastSquaresLearner(_FrictionLearnerBase):
     (used), diverged, fit_cost_nm2 (sum over joints of the mean squared fit residual, ridge
     included), P_E and P_mapped.
     """
-    metric_names = ("iteration", "P", "R", "F_p", "diverged", "fit_cost_nm2", "P_E", "P_mapped")
+    metric_names = ("iteration", "P", "R", "F_p", "diverged", "divergence_reason", "fit_cost_nm2", "P_E", "P_mapped")
 
     # scale of each parameter column for the ridge term: N·m·s/rad, N·m, N·m, s/rad
     _SCALE = np.array([1.0, 1.0, 1.0, 100.0])
