@@ -24,8 +24,8 @@ from ._version import __version__
 from .build import Experiment, build, make_stop_rule
 from .learning.runner import run_trials
 from .outcome import FailureLimits, assess_trial, pick_best_trial, saturation_fraction
-from .schema import Scenario
 from .rundir import RUN_OUTPUTS, RunDirectory
+from .schema import Scenario
 from .trajectory import Trajectory, _json_default, atomic_write_text, save_trajectories
 from .units import units_of
 

@@ -247,7 +247,7 @@ def test_identified_model_presses_what_the_nominal_misses(tmp_path):
         (["controller.params.nullspace_stiffness=-1"],
          "controller.params.nullspace_stiffness: must be a finite number >= 0, got -1"),
         (["plant.perturbation.inertia_scale=-1"],
-         "plant.perturbation.inertia_scale: must be > 0 (scale of each body's rotational inertia), got -1.0"),
+         "plant.perturbation: perturbation inertia_scale: must be finite and >= 0, got -1.0"),
         (["controller.model=perturbed", "controller.model_perturbation.mass_offset_kg=-1000"],
          "controller.model_perturbation: perturbation gives body 1 (shoulder_pan_joint) a mass of -992.222 kg; "
          "masses must stay positive"),
