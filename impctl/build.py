@@ -20,6 +20,7 @@ from typing import Any, NoReturn
 import numpy as np
 
 from . import registry
+from .actuators import ActuatorParameters, actuators_from_config
 from .controllers.base import ControllerContext, KinematicsOnlyModel
 from .exceptions import ImpctlError, InvalidGains, ModelError, ScenarioError
 from .friction import FrictionModel, friction_from_config
@@ -38,6 +39,7 @@ from .sim.contact import (
     SpringDamperPlane,
     VaryingStiffnessPlane,
 )
+from .sim.flexible import FlexibleJointPlant
 from .sim.plant import Plant as PlantModel
 from .sim.sensors import ForceTorqueSensor, JointStateSensor
 from .sim.simulator import Simulator
@@ -181,6 +183,21 @@ def plant_parts(
     return truth, friction, limits
 
 
+def actuator_parameters(w: _Where, cfg: Plant, robot: RobotModel) -> ActuatorParameters | None:
+    """``plant.transmission`` / ``plant.motor`` per joint (None: rigid joints); errors name the key."""
+    if cfg.transmission is None:
+        return None
+    if robot.nq != robot.nv:
+        w.fail("plant.transmission", f"{robot.name} has nq != nv: only revolute/prismatic joints can be elastic")
+    trans = {k: v for k, v in cfg.transmission.model_dump().items() if v is not None}
+    motor = None if cfg.motor is None else {k: v for k, v in cfg.motor.model_dump().items() if v is not None}
+    try:
+        return actuators_from_config(trans, motor, robot.nv)
+    except ImpctlError as exc:
+        head, sep, rest = str(exc).partition(": ")
+        w.fail(head if sep and head.startswith("plant.") else "plant", rest if sep else str(exc))
+
+
 # --- environment and reference --------------------------------------------------------------------
 def environment_model(env: Any, tool0: np.ndarray) -> Any:
     kind = env.kind
@@ -260,6 +277,7 @@ class _Parts:
     controller_cls: Any
     controller_context: ControllerContext
     controller_model: RobotModel | None
+    actuators: ActuatorParameters | None
     learner_cls: Any
     learner_context: LearnerContext | None
 
@@ -275,6 +293,7 @@ def _parts(scenario: Scenario) -> _Parts:
     except ImpctlError as exc:
         w.fail("robot.q0", str(exc))
     plant_robot, plant_friction, limits = plant_parts(w, scenario.plant, robot)
+    actuators = actuator_parameters(w, scenario.plant, robot)
     reference = reference_model(w, scenario.reference, q0, tool0)
 
     # controller: only the granted model
@@ -322,6 +341,7 @@ def _parts(scenario: Scenario) -> _Parts:
         q0=q0,
         kinematics=KinematicsOnlyModel(robot),
         rng=np.random.default_rng([scenario.seed, 0xC7A1]),
+        actuators=actuators,  # the datasheet values (Huang & Chien assume J, B, K, H known)
     )
     lcls = None
     lctx = None
@@ -340,7 +360,7 @@ def _parts(scenario: Scenario) -> _Parts:
             rng=np.random.default_rng([scenario.seed, 0xC0FFEE]),
         )
     return _Parts(robot, q0, v0, tool0, plant_robot, plant_friction, limits, reference, cls, context, ctrl_model,
-                  lcls, lctx)
+                  actuators, lcls, lctx)
 
 
 def _check_contract(w: _Where, lcls: type, lname: str, ccls: type, cname: str) -> None:
@@ -390,8 +410,19 @@ def build(scenario: Scenario) -> Experiment:
     """Build robot, plant, environment, simulator, reference, controller and learner."""
     w = _Where(scenario.source)
     p = _parts(scenario)
-    plant = PlantModel(p.plant_robot, friction=p.plant_friction, torque_limit_nm=p.torque_limits,
-                       contact_frame=p.robot.tool_frame)
+    if p.actuators is None:
+        plant = PlantModel(p.plant_robot, friction=p.plant_friction, torque_limit_nm=p.torque_limits,
+                           contact_frame=p.robot.tool_frame)
+    else:
+        plant = FlexibleJointPlant(p.plant_robot, p.actuators, friction=p.plant_friction,
+                                   torque_limit_nm=p.torque_limits, contact_frame=p.robot.tool_frame)
+        h_max = plant.max_stable_step_s(p.q0)
+        if scenario.simulation.physics_dt_s > h_max:
+            w.fail(
+                "simulation.physics_dt_s",
+                f"{scenario.simulation.physics_dt_s} s is beyond RK4's stability bound {h_max:.3g} s for the "
+                f"stiffest transmission/motor mode at q0; use <= {plant.recommended_step_s(p.q0):.3g} s for accuracy",
+            )
     env = environment_model(scenario.environment, p.tool0)
     sim_cfg = scenario.simulation
     s = scenario.plant.sensors

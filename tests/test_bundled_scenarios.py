@@ -35,6 +35,10 @@ SHORT = {
     "jung_hsia_ur10": ["simulation.duration_s=2"],
     "jung_hsia_varying_ke": ["simulation.duration_s=2"],
     "jung_hsia_wall": ["simulation.duration_s=2"],
+    "huang_chien_contact": ["simulation.duration_s=1"],  # 60 s of FAT adaptation: benchmarks/
+    "huang_chien_free": ["simulation.duration_s=1"],
+    "huang_chien_ur10": ["simulation.duration_s=0.5"],  # 0.25 ms physics steps (stiff wrist springs)
+    "huang_chien_ur10_rigid": ["simulation.duration_s=0.5"],
     "li_ge_baseline_contact": LEARNING,
     "li_ge_baseline_free": LEARNING,
     "li_ge_contact": LEARNING,
@@ -53,7 +57,10 @@ SHORT = {
 # iteration 1 imposes Table IV's friction on a plant with Table I's; it over-compensates (P ≈ 60–140x
 # P(0), actuators saturated in ≈ 98 % of the samples), the learner's divergence rule flags it and halves
 # G (Roveda III-A) — the run is "degraded" (1 of N trials diverged), its best trial is the result.
-NOT_OK = {"ur10_friction_learning": "degraded"}
+# huang_chien_ur10_rigid: the rigid-model baseline on elastic harmonic-drive joints saturates its
+# torque limits in ≈ 48 % of the first 0.5 s ("failed") and diverges at 2.0 s of the full 4 s run
+# (benchmarks/huang_chien_reproduction.py, section 5): the measured failure the scenario exists to show.
+NOT_OK = {"ur10_friction_learning": "degraded", "huang_chien_ur10_rigid": "failed"}
 
 
 def _scenario_names() -> list[str]:

@@ -33,6 +33,8 @@ def test_logged_quantities_are_the_declared_ones(name, tmp_path):
                              rng=np.random.default_rng(0))
     declared = {entry.name: entry for entry in type(exp.controller).logged}
     sensors = {"q_measured", "v_measured"} & set(traj.info)  # the simulator's own (impctl.logged.SENSOR_LOGGED)
+    # and the flexible-joint plant's actuator logs (impctl.sim.flexible.LOGGED)
+    sensors |= {entry.name for entry in getattr(exp.simulator.plant, "logged", ())}
     assert set(traj.info) - sensors == set(declared), (set(traj.info) ^ set(declared))
     assert {e["name"] for e in traj.metadata["logged"]} == set(declared) | sensors
     for key, values in traj.info.items():

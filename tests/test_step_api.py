@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import yaml
 from frozen_run import frozen_run
 
 from impctl.experiment import run_scenario
@@ -24,7 +25,13 @@ SHORT = {
     "ur10_friction_learning": ["simulation.duration_s=1.0"],
 }
 FIELDS = ("t", "q", "v", "tau", "wrench_measured", "wrench_true", "tool_position", "tool_rotation", "env_state")
-RUN_SCENARIOS = [n for n, p in bundled_scenarios().items() if not is_identification_scenario(p)]
+# the frozen loop predates the flexible-joint plant (it integrates (q, v) only): those scenarios
+# are covered by tests/test_flexible_plant.py and tests/test_huang_chien.py
+RUN_SCENARIOS = [
+    n
+    for n, p in bundled_scenarios().items()
+    if not is_identification_scenario(p) and not (yaml.safe_load(p.read_text()).get("plant") or {}).get("transmission")
+]
 
 
 def _run(name, monkeypatch, use_frozen):

@@ -20,6 +20,7 @@ from typing import Any, ClassVar, NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 
+from ..actuators import ActuatorMeasurement, ActuatorParameters
 from ..exceptions import InvalidGains
 from ..kinematics import KinematicsOnlyModel
 from ..logged import Logged
@@ -48,6 +49,8 @@ class ControllerContext:
     RobotModel given here is wrapped into one).
     rng: a generator seeded from the scenario for the controller's own random draws
     (network initialisation, exploration).
+    actuators: the datasheet values of the elastic transmissions and motors
+    (:class:`~impctl.actuators.ActuatorParameters`) when the plant has them, else None.
     """
 
     model: RobotModel | None
@@ -62,6 +65,7 @@ class ControllerContext:
     q0: np.ndarray
     kinematics: KinematicsOnlyModel | None = None
     rng: np.random.Generator | None = None
+    actuators: ActuatorParameters | None = None
 
     def granted_model(self) -> RobotModel:
         """The granted model; InvalidGains when none was granted (``controller.model: none``)."""
@@ -86,6 +90,8 @@ class Controller(ABC):
     requires_model: ClassVar[bool] = True
     logged: ClassVar[tuple[Logged, ...]] = ()
     registered_name: ClassVar[str]  # set by impctl.registry.register
+    #: what ``Command.tau`` holds: joint/rotor torques (N·m) or motor voltages (V, ``"voltage"``)
+    command_kind: str = "torque"
 
     def __init__(self, context: ControllerContext):
         self.context = context
@@ -105,6 +111,12 @@ class Controller(ABC):
     @abstractmethod
     def step(self, t: float, q: np.ndarray, v: np.ndarray, setpoint, wrench: np.ndarray) -> Command:
         """Torques for measured (q rad, v rad/s), setpoint (position, velocity, acceleration), wrench."""
+
+    def observe_actuators(self, measurement: ActuatorMeasurement) -> None:
+        """Motor-side measurements (flexible-joint plants only), passed before each :meth:`step`.
+
+        Controllers designed for rigid joints ignore them.
+        """
 
     def constant_info(self) -> dict:
         """Logged quantities that stay constant over a trial (e.g. fixed stiffness matrices).

@@ -157,8 +157,61 @@ def _torque_limits(value: Any) -> Any:
     return limits
 
 
+def _per_joint_sign(value: Any, *, positive: bool, what: str) -> Any:
+    values = value if isinstance(value, tuple) else (value,)
+    bad = [v for v in values if not (v > 0 if positive else v >= 0)]
+    if bad:
+        raise fail(f"must be {'> 0' if positive else '>= 0'} (a physical {what}), got {list(values)}")
+    return value
+
+
+class Transmission(Section):
+    """Elastic transmission per joint (:mod:`impctl.actuators`): one number for every joint or one per
+    joint. K link side; rotor inertia and damping motor side, reflected through the gear ratio N."""
+
+    NULL_IS_EMPTY = False
+    stiffness_nm_per_rad: ScalarOrVector
+    rotor_inertia_kgm2: ScalarOrVector
+    rotor_damping_nms_per_rad: ScalarOrVector = 0.0
+    gear_ratio: ScalarOrVector = 1.0
+
+    @field_validator("stiffness_nm_per_rad", "rotor_inertia_kgm2", "gear_ratio")
+    @classmethod
+    def _positive(cls, value: Any, info: Any) -> Any:
+        return _per_joint_sign(value, positive=True, what=info.field_name)
+
+    @field_validator("rotor_damping_nms_per_rad")
+    @classmethod
+    def _nonneg(cls, value: Any, info: Any) -> Any:
+        return _per_joint_sign(value, positive=False, what=info.field_name)
+
+
+class Motor(Section):
+    """DC motor per joint (armature circuit L i̇ + R i + k_b θ̇ = u), motor-side k_t, k_e; the supply
+    (V) and drive (A) limits. Defaults: k_e = k_t (SI), 48 V, the stall current V/R."""
+
+    NULL_IS_EMPTY = False
+    inductance_h: ScalarOrVector
+    resistance_ohm: ScalarOrVector
+    torque_constant_nm_per_a: ScalarOrVector
+    back_emf_vs_per_rad: ScalarOrVector | None = None
+    voltage_limit_v: ScalarOrVector = 48.0
+    current_limit_a: ScalarOrVector | None = None
+
+    @field_validator("inductance_h", "torque_constant_nm_per_a", "voltage_limit_v", "current_limit_a")
+    @classmethod
+    def _positive(cls, value: Any, info: Any) -> Any:
+        return value if value is None else _per_joint_sign(value, positive=True, what=info.field_name)
+
+    @field_validator("resistance_ohm", "back_emf_vs_per_rad")
+    @classmethod
+    def _nonneg(cls, value: Any, info: Any) -> Any:
+        return value if value is None else _per_joint_sign(value, positive=False, what=info.field_name)
+
+
 class Plant(Section):
-    """The simulated truth: the robot perturbed, a payload, friction, torque limits, sensors."""
+    """The simulated truth: the robot perturbed, a payload, friction, torque limits, sensors, and
+    optionally elastic transmissions and DC motors (the flexible-joint plant, :mod:`impctl.sim.flexible`)."""
 
     perturbation: Perturbation = Perturbation()
     payload: Payload | None = None
@@ -169,6 +222,14 @@ class Plant(Section):
         WithJsonSchema({"anyOf": [{"enum": ["urdf", "none"]}, {"type": "array", "items": {"type": "number"}}]}),
     ] = "urdf"
     sensors: Sensors = Sensors()
+    transmission: Transmission | None = None
+    motor: Motor | None = None
+
+    @model_validator(mode="after")
+    def _motor_needs_transmission(self) -> Plant:
+        if self.motor is not None and self.transmission is None:
+            raise fail("a motor needs a plant.transmission section (stiffness, rotor inertia)", subpath=("motor",))
+        return self
 
 
 # --- environment -----------------------------------------------------------------------------------

@@ -25,6 +25,7 @@ from typing import Any, NamedTuple
 import numpy as np
 import pinocchio as pin
 
+from ..actuators import ActuatorMeasurement
 from ..controllers.base import Controller
 from ..exceptions import ImpctlError, SimulationDiverged
 from ..logged import SENSOR_LOGGED, declarations
@@ -55,8 +56,10 @@ class Observation(NamedTuple):
     Fields: ``t`` time (s); ``q`` measured joint positions (rad), (nq,); ``v`` measured joint
     velocities (rad/s), (nv,); ``wrench`` measured tool wrench, world axes [f N; μ N·m], (6,);
     ``in_contact`` whether the environment touches the tool; ``status`` ``"ok"`` or
-    ``"diverged"``; ``message`` the reason when not ok. The arrays are the caller's to keep:
-    later steps never change them, and editing them does not touch the simulation.
+    ``"diverged"``; ``message`` the reason when not ok; ``actuators`` the motor-side sensors
+    (:class:`~impctl.actuators.ActuatorMeasurement`) of a flexible-joint plant, else None.
+    The arrays are the caller's to keep: later steps never change them, and editing them
+    does not touch the simulation.
     """
 
     t: float
@@ -66,6 +69,7 @@ class Observation(NamedTuple):
     in_contact: bool
     status: str
     message: str
+    actuators: ActuatorMeasurement | None = None
 
 
 class TrueState(NamedTuple):
@@ -85,10 +89,12 @@ class TrueState(NamedTuple):
 
 
 class Simulator:
-    """Steps the plant and an environment under commanded joint torques.
+    """Steps the plant and an environment under commanded joint torques (or motor voltages).
 
     Args:
-        plant: the true robot (:class:`Plant`).
+        plant: the true robot (:class:`Plant`), or a plant that integrates its own actuator
+            state (:class:`~impctl.sim.flexible.FlexibleJointPlant`: ``advance`` replaces the
+            integrator below, its command is the rotor torque or, with motors, the voltage).
         environment: a :class:`ContactModel` (default free space).
         physics_dt_s, control_dt_s: integration and control periods (s).
         integrator: ``"semi_implicit_euler"`` or ``"rk4"``.
@@ -163,6 +169,10 @@ class Simulator:
         if n_noise < 1:
             raise ImpctlError(f"horizon_steps must be >= 1, got {horizon_steps}")
         env.reset(env_stiffness_scale)
+        # a plant that integrates its own actuator state (the flexible-joint plant) advances itself
+        self._flexible = hasattr(plant, "advance")
+        if self._flexible:
+            plant.reset(q, v)
         self.joint_sensor.reset(rng, n_noise)
         self.force_sensor.reset(rng, n_noise)
         self._q, self._v = q, v
@@ -200,7 +210,9 @@ class Simulator:
         tau_cmd = np.asarray(tau_cmd, dtype=float)
         plant = self.plant
         if tau_cmd.shape != (plant.nv,):
-            raise ImpctlError(f"step: expected {plant.nv} joint torques (N·m), got shape {tau_cmd.shape}")
+            voltage = getattr(plant, "input_kind", "torque") == "voltage"
+            what = "motor voltages (V)" if voltage else "joint torques (N·m)"
+            raise ImpctlError(f"step: expected {plant.nv} {what}, got shape {tau_cmd.shape}")
         tau = plant.saturate(tau_cmd)
         self._tau = tau
         q, v = self._q, self._v
@@ -215,8 +227,21 @@ class Simulator:
         h = self.physics_dt
         integrate = pin.integrate
         use_rk4 = self.integrator == "rk4"
+        flexible = self._flexible
+        if flexible and not free:
+
+            def external(qq, vv):
+                p2, v2, r2 = contact_state(qq, vv)
+                f2 = env_force(p2, v2)  # pure: the stages may come in any order
+                return (f2 if (f2[0] or f2[1] or f2[2]) else None), r2
+
         for _ in range(self.substeps):
-            if free:
+            if flexible:
+                # Strang splitting of links + rotors (RK4) and the motor current (exact), see sim/flexible.py
+                q, v = plant.advance(q, v, tau, h, None if free else external)
+                if not free:
+                    env.advance(h, force_true)  # from the force at the start of the step
+            elif free:
                 if use_rk4:
                     q, v = rk4(model, q, v, lambda qq, vv, tau=tau: accel(qq, vv, tau), h)  # type: ignore[misc]
                 else:
@@ -243,7 +268,7 @@ class Simulator:
         self._q, self._v = q, v
         self._pos, self._vel, self._rot = pos, vel, rot
         self._k += 1
-        if not np.dot(v, v) < self._bound2:
+        if not np.dot(v, v) < self._bound2 or (flexible and not plant.state_is_finite()):
             t = self._k * self.control_dt
             self._status = "diverged"
             self._message = (
@@ -265,8 +290,16 @@ class Simulator:
             wrench = self._zero6.copy() if self._free else self._wrench_true.copy()
         else:
             wrench = self.force_sensor.measure(self._wrench_true).copy()
+        actuators = self.plant.measurement(self._q, self._v) if self._flexible else None
         return Observation(
-            self._k * self.control_dt, q, v, wrench, bool(self._force_true.any()), self._status, self._message
+            self._k * self.control_dt,
+            q,
+            v,
+            wrench,
+            bool(self._force_true.any()),
+            self._status,
+            self._message,
+            actuators,
         )
 
     @property
@@ -314,8 +347,16 @@ class Simulator:
             raise ImpctlError(
                 f"duration ({duration_s} s) is shorter than one control step ({self.control_dt} s)"
             )
+        command_kind = getattr(controller, "command_kind", "torque")
+        plant_input = getattr(plant, "input_kind", "torque")
+        if command_kind != plant_input:
+            raise ImpctlError(
+                f"controller {type(controller).__name__} commands {command_kind} but the plant takes {plant_input} "
+                "(voltage needs a plant.motor section; torque needs no motor section)"
+            )
         obs = self.reset(q0, v0, rng=rng, env_stiffness_scale=env_stiffness_scale, horizon_steps=n_steps)
         controller.reset()
+        flexible = self._flexible
         constant_info = {key: np.array(value, dtype=float) for key, value in controller.constant_info().items()}
 
         log_t = np.arange(n_steps) * self.control_dt
@@ -354,6 +395,12 @@ class Simulator:
             if log_wrench:
                 log_wm[k] = obs.wrench
                 log_wt[k] = self._wrench_true
+            if flexible:
+                controller.observe_actuators(obs.actuators)
+                for key, value in plant.log_state(self._q).items():
+                    if k == 0:
+                        info_logs[key] = np.zeros((n_steps, *np.shape(value)))
+                    info_logs[key][k] = value
             try:
                 tau_cmd, info = ctrl_step(log_t[k], obs.q, obs.v, (log_pd[k], log_vd[k], log_ad[k]), obs.wrench)
             except SimulationDiverged as exc:
@@ -375,6 +422,11 @@ class Simulator:
                     info_logs[key][k] = value
             obs = step(tau_cmd)
             log_tau[k] = self._tau
+            if flexible:
+                for key, value in plant.log_command().items():
+                    if k == 0:
+                        info_logs[key] = np.zeros((n_steps, *np.shape(value)))
+                    info_logs[key][k] = value
             if obs.status != "ok":
                 break
         n = k + 1
@@ -407,7 +459,8 @@ class Simulator:
                 # metrics, plots, viewer and learners look quantities up by (impctl.logged)
                 "logged": declarations(
                     (*(controller.logged if isinstance(controller, Controller) else ()),
-                     *(entry for entry in SENSOR_LOGGED if entry.name in info_logs))
+                     *(entry for entry in SENSOR_LOGGED if entry.name in info_logs),
+                     *getattr(plant, "logged", ()))
                 ),
                 **(metadata or {}),
             },

@@ -25,6 +25,9 @@ In the layout of the papers, when the data is present:
   axis (Jung & Hsia); needs the logged roles ``training_signal`` and ``nn_output``.
 - ``jung_hsia_force_<trial>.png``: pressing force vs f_d and k̂_e vs the true k_e (Jung & Hsia
   Fig. 9); needs the logged roles ``contact_force`` and ``environment_stiffness_estimate``.
+- ``huang_chien_<trial>.png``: tool position x against the target-impedance state x_i, the
+  transmission-torque error e_τ, the current error e_i and the FAT weight norms (Huang & Chien);
+  needs info keys ``impedance_state``, ``torque_error``, ``current_error`` (``weight_norms``).
 
 Learning runs: every kept trial is coloured along one colormap with a colorbar (trial k); the
 first, best and last trials are drawn thicker and are the only legend entries. Legends sit
@@ -635,6 +638,58 @@ def figure_jung_hsia_force(key: str, traj: Trajectory, summary: dict):
     return fig
 
 
+_LS = ("-", "--", "-.", ":")
+
+
+def figure_huang_chien(key: str, traj: Trajectory):
+    """Huang & Chien: x vs the target-impedance state x_i, the transmission-torque error
+    e_τ = τ_t − τ_td, the current error e_i = i − i_d and the FAT weight norms over time.
+
+    Needs info keys ``impedance_state`` (m), ``torque_error`` (N·m) and ``current_error`` (A);
+    ``weight_norms`` (FAT) adds the fourth row.
+    """
+    need = ("impedance_state", "torque_error", "current_error")
+    if not len(traj) or any(k not in traj.info for k in need):
+        return None
+    xi = np.asarray(traj.info["impedance_state"], dtype=float)
+    n = xi.shape[1]
+    pos = traj.tool_position
+    weights = traj.info.get("weight_norms")
+    rows = 4 if weights is not None else 3
+    fig, axs = _figure(rows, 1, size=(9.0, 2.6 * rows))
+    ax = axs[0, 0]
+    for i in range(min(n, 3)):
+        ax.plot(traj.t, pos[:, i], lw=1.3, ls=_LS[i % 4], label=f"{AXES[i]}")
+        ax.plot(traj.t, xi[:, i], lw=1.0, ls=_LS[i % 4], color="k", alpha=0.6, label=f"{AXES[i]}_i")
+    ax.set_ylabel("position (m)")
+    ax.set_title("tool position x and target-impedance state x_i (7)", fontsize=9)
+    for row, (name, unit, title) in enumerate(
+        (
+            ("torque_error", "N·m", "transmission-torque error e_τ = τ_t − τ_td"),
+            ("current_error", "A", "current error e_i = i − i_d"),
+        ),
+        start=1,
+    ):
+        ax = axs[row, 0]
+        val = np.asarray(traj.info[name], dtype=float)
+        for j in range(val.shape[1]):
+            ax.plot(traj.t, val[:, j], lw=1.0, ls=_LS[j % 4], label=f"joint {j + 1}")
+        ax.set_ylabel(f"{name.split('_')[0]} error ({unit})")
+        ax.set_title(title, fontsize=9)
+    if weights is not None:
+        ax = axs[3, 0]
+        w = np.asarray(weights, dtype=float)
+        for j, label in enumerate(("‖Ŵ_D‖", "‖Ŵ_C‖", "‖Ŵ_g‖", "‖Ŵ_h‖", "‖Ŵ_f‖")[: w.shape[1]]):
+            ax.plot(traj.t, w[:, j], lw=1.2, ls=_LS[j % 4], label=label)
+        ax.set_ylabel("weight norm")
+        ax.set_title("FAT weight norms (Frobenius)", fontsize=9)
+    axs[-1, 0].set_xlabel("time (s)")
+    for ax in axs[:, 0]:
+        ax.legend(fontsize=7, ncol=6, loc="upper right")  # per panel: joints, axes and weights differ
+    fig.suptitle(f"Huang & Chien at {_label(key)}")
+    return fig
+
+
 def _safe_name(key: str) -> str:
     return "".join(c if (c.isalnum() or c in "_-") else "_" for c in (key or "run"))
 
@@ -661,6 +716,7 @@ def figures(summary: dict, trajectories: dict[str, Trajectory]) -> dict:
         figs[f"impedance_error_{_safe_name(key)}.png"] = figure_impedance_error(key, trajectories[key])
         figs[f"jung_hsia_tracking_{_safe_name(key)}.png"] = figure_jung_hsia_tracking(key, trajectories[key])
         figs[f"jung_hsia_force_{_safe_name(key)}.png"] = figure_jung_hsia_force(key, trajectories[key], summary)
+        figs[f"huang_chien_{_safe_name(key)}.png"] = figure_huang_chien(key, trajectories[key])
     figs.update({
         "interaction_force_trials.png": figure_interaction_force_trials(trajectories, summary),
         "learned_gains.png": figure_learned_gains(summary),
