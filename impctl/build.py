@@ -410,18 +410,20 @@ def build(scenario: Scenario) -> Experiment:
     """Build robot, plant, environment, simulator, reference, controller and learner."""
     w = _Where(scenario.source)
     p = _parts(scenario)
+    plant: PlantModel | FlexibleJointPlant
     if p.actuators is None:
         plant = PlantModel(p.plant_robot, friction=p.plant_friction, torque_limit_nm=p.torque_limits,
                            contact_frame=p.robot.tool_frame)
     else:
-        plant = FlexibleJointPlant(p.plant_robot, p.actuators, friction=p.plant_friction,
-                                   torque_limit_nm=p.torque_limits, contact_frame=p.robot.tool_frame)
-        h_max = plant.max_stable_step_s(p.q0)
+        plant = flexible = FlexibleJointPlant(p.plant_robot, p.actuators, friction=p.plant_friction,
+                                              torque_limit_nm=p.torque_limits, contact_frame=p.robot.tool_frame)
+        h_max = flexible.max_stable_step_s(p.q0)
         if scenario.simulation.physics_dt_s > h_max:
             w.fail(
                 "simulation.physics_dt_s",
                 f"{scenario.simulation.physics_dt_s} s is beyond RK4's stability bound {h_max:.3g} s for the "
-                f"stiffest transmission/motor mode at q0; use <= {plant.recommended_step_s(p.q0):.3g} s for accuracy",
+                f"stiffest transmission/motor mode at q0; use <= {flexible.recommended_step_s(p.q0):.3g} s "
+                "for accuracy",
             )
     env = environment_model(scenario.environment, p.tool0)
     sim_cfg = scenario.simulation

@@ -89,6 +89,8 @@ current_error e_i (A), desired_current i_d (A), and for FAT weight_norms ‖Ŵ_D
 
 from __future__ import annotations
 
+from typing import ClassVar
+
 import numpy as np
 import pinocchio as pin
 from scipy.linalg import expm, solve_continuous_lyapunov
@@ -158,7 +160,7 @@ class _HuangChienBase(Controller):
     """Target impedance (7), s and v, the τ_t reference model and the rotor/current stage (shared)."""
 
     reference_space = "cartesian"
-    logged = _LOGGED
+    logged: ClassVar[tuple[Logged, ...]] = _LOGGED
 
     def __init__(
         self,
@@ -199,17 +201,18 @@ class _HuangChienBase(Controller):
         self.Ki = gain_matrix(impedance_stiffness, n, "controller.params.impedance_stiffness", allow_zero=True)
         self.Lam = gain_matrix(lambda_gain, n, "controller.params.lambda_gain")
         self.Kd = gain_matrix(kd, n, "controller.params.kd")
-        wr = 2 * np.pi * _positive(reference_model_hz, "reference_model_hz", n)
-        zr = _positive(reference_model_damping, "reference_model_damping", n)
+        wr = 2 * np.pi * np.asarray(_positive(reference_model_hz, "reference_model_hz", n))
+        zr = np.asarray(_positive(reference_model_damping, "reference_model_damping", n))
         self.Kr, self.Br = wr**2, 2 * zr * wr  # J_r = I
         self.Kc = _positive(current_gain, "current_gain", n)
         dt = context.control_dt_s
         self.dt = dt
+        cutoff = None
         if derivative_cutoff_hz is not None:
-            derivative_cutoff_hz = _positive(derivative_cutoff_hz, "derivative_cutoff_hz")
-        self._d_tau = _FilteredDerivative(n, dt, derivative_cutoff_hz)
-        self._dd_tau = _FilteredDerivative(n, dt, derivative_cutoff_hz)
-        self._d_id = _FilteredDerivative(n, dt, derivative_cutoff_hz)
+            cutoff = float(_positive(derivative_cutoff_hz, "derivative_cutoff_hz"))
+        self._d_tau = _FilteredDerivative(n, dt, cutoff)
+        self._dd_tau = _FilteredDerivative(n, dt, cutoff)
+        self._d_id = _FilteredDerivative(n, dt, cutoff)
         # actuator datasheet values (granted), optionally with errors: {field: factor}
         if datasheet_scale:
             if not isinstance(datasheet_scale, dict):
@@ -385,6 +388,8 @@ class HuangChienKnownModel(_HuangChienBase):
             context.model,
             datasheet_scale,
         )
+        if context.model is None:
+            raise InvalidGains("huang_chien_known needs the granted link model (controller.model: nominal)")
         self.dyn = RobotDynamics(context.model)
         self.model, self.data = self.dyn.model, self.dyn.data
         self.friction = context.friction
@@ -447,7 +452,7 @@ class HuangChienFAT(_HuangChienBase):
     """
 
     requires_model = False
-    logged = (
+    logged: ClassVar[tuple[Logged, ...]] = (
         *_LOGGED,
         Logged("weight_norms", (5,), "1", "Frobenius norms of Ŵ_D, Ŵ_C, Ŵ_g, Ŵ_h, Ŵ_f (their entries' own units)"),
     )

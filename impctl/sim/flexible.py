@@ -34,6 +34,8 @@ planar arm of scenarios/huang_chien_free.yaml at K = 1000 N·m/rad: ω ≈ 905 r
 
 from __future__ import annotations
 
+from typing import cast
+
 import numpy as np
 import pinocchio as pin
 
@@ -106,6 +108,8 @@ class FlexibleJointPlant:
             a.torque_constant_nm_per_a,
         )
         self.Jinv = 1.0 / self.J
+        self.limit: np.ndarray | None
+        self.i_max: np.ndarray | None
         if a.electrical:
             self.limit = a.voltage_limit_v
             self.i_max = a.current_limit_a
@@ -116,7 +120,7 @@ class FlexibleJointPlant:
                 raise ImpctlError(f"torque limits: expected {self.nv} positive values (N·m), got {self.limit}")
             self.i_max = None
         self.torque_limit = self.limit if not a.electrical else None
-        self._half_h = None
+        self._half_h: float | None = None
         self.theta = np.zeros(self.nv)
         self.omega = np.zeros(self.nv)
         self.current = np.zeros(self.nv)
@@ -135,7 +139,7 @@ class FlexibleJointPlant:
             if np.any(np.abs(self.current) > self.i_max):
                 raise ImpctlError(
                     f"flexible-joint plant: holding q0 against gravity needs {np.abs(self.current).max():.3g} A, "
-                    f"above the current limit {self.i_max.tolist()} A (plant.motor.current_limit_a)"
+                    f"above the current limit {np.asarray(self.i_max).tolist()} A (plant.motor.current_limit_a)"
                 )
         else:
             self.current = np.zeros(self.nv)
@@ -176,10 +180,11 @@ class FlexibleJointPlant:
             self._gain = phi / a.inductance_h
             self._half_h = dt
         i = self.current * self._decay + (u - a.back_emf_vs_per_rad * omega) * self._gain
+        i_max = cast(np.ndarray, self.i_max)  # electrical: always set
         if np.abs(i).max() > self._i_max_min:
-            limited = np.abs(i) > self.i_max
+            limited = np.abs(i) > i_max
             if np.any(limited):
-                i = np.clip(i, -self.i_max, self.i_max)
+                i = np.clip(i, -i_max, i_max)
                 self._i_lim[limited] = 1.0
         self.current = i
 

@@ -20,7 +20,7 @@ and keeps the samples recorded until then (raise instead with ``divergence="rais
 
 from __future__ import annotations
 
-from typing import Any, NamedTuple
+from typing import Any, NamedTuple, cast
 
 import numpy as np
 import pinocchio as pin
@@ -31,6 +31,7 @@ from ..exceptions import ImpctlError, SimulationDiverged
 from ..logged import SENSOR_LOGGED, declarations
 from ..trajectory import Trajectory
 from .contact import ContactModel, FreeSpace
+from .flexible import FlexibleJointPlant
 from .integrators import INTEGRATORS, rk4
 from .plant import Plant
 from .sensors import ForceTorqueSensor, JointStateSensor
@@ -109,7 +110,7 @@ class Simulator:
 
     def __init__(
         self,
-        plant: Plant,
+        plant: Plant | FlexibleJointPlant,
         environment: ContactModel | None = None,
         *,
         physics_dt_s: float = 1e-3,
@@ -172,7 +173,7 @@ class Simulator:
         # a plant that integrates its own actuator state (the flexible-joint plant) advances itself
         self._flexible = hasattr(plant, "advance")
         if self._flexible:
-            plant.reset(q, v)
+            cast(FlexibleJointPlant, plant).reset(q, v)
         self.joint_sensor.reset(rng, n_noise)
         self.force_sensor.reset(rng, n_noise)
         self._q, self._v = q, v
@@ -238,7 +239,7 @@ class Simulator:
         for _ in range(self.substeps):
             if flexible:
                 # Strang splitting of links + rotors (RK4) and the motor current (exact), see sim/flexible.py
-                q, v = plant.advance(q, v, tau, h, None if free else external)
+                q, v = cast(FlexibleJointPlant, plant).advance(q, v, tau, h, None if free else external)
                 if not free:
                     env.advance(h, force_true)  # from the force at the start of the step
             elif free:
@@ -268,7 +269,7 @@ class Simulator:
         self._q, self._v = q, v
         self._pos, self._vel, self._rot = pos, vel, rot
         self._k += 1
-        if not np.dot(v, v) < self._bound2 or (flexible and not plant.state_is_finite()):
+        if not np.dot(v, v) < self._bound2 or (flexible and not cast(FlexibleJointPlant, plant).state_is_finite()):
             t = self._k * self.control_dt
             self._status = "diverged"
             self._message = (
@@ -290,7 +291,7 @@ class Simulator:
             wrench = self._zero6.copy() if self._free else self._wrench_true.copy()
         else:
             wrench = self.force_sensor.measure(self._wrench_true).copy()
-        actuators = self.plant.measurement(self._q, self._v) if self._flexible else None
+        actuators = cast(FlexibleJointPlant, self.plant).measurement(self._q, self._v) if self._flexible else None
         return Observation(
             self._k * self.control_dt,
             q,
@@ -396,8 +397,9 @@ class Simulator:
                 log_wm[k] = obs.wrench
                 log_wt[k] = self._wrench_true
             if flexible:
-                controller.observe_actuators(obs.actuators)
-                for key, value in plant.log_state(self._q).items():
+                if obs.actuators is not None:
+                    controller.observe_actuators(obs.actuators)
+                for key, value in cast(FlexibleJointPlant, plant).log_state(self._q).items():
                     if k == 0:
                         info_logs[key] = np.zeros((n_steps, *np.shape(value)))
                     info_logs[key][k] = value
@@ -423,7 +425,7 @@ class Simulator:
             obs = step(tau_cmd)
             log_tau[k] = self._tau
             if flexible:
-                for key, value in plant.log_command().items():
+                for key, value in cast(FlexibleJointPlant, plant).log_command().items():
                     if k == 0:
                         info_logs[key] = np.zeros((n_steps, *np.shape(value)))
                     info_logs[key][k] = value
