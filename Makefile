@@ -18,7 +18,7 @@ $(STAMP): pyproject.toml
 	@echo "installed into $(VENV)"
 
 demo: $(STAMP)
-	@echo "running scenarios/ur10_force_tracking.yaml (about 10 s) -> results/ur10_force_tracking/"
+	@echo "running scenarios/ur10_force_tracking.yaml (about 30 s on an idle 2-core machine: learning trials, plots, viewer) -> results/ur10_force_tracking/"
 	$(BIN)/impctl run scenarios/ur10_force_tracking.yaml --out results/ur10_force_tracking
 
 # Debian's Chromium + ChromeDriver for the real-browser test (installed when missing and root).
