@@ -62,6 +62,13 @@ learner:
     tolerance_xi: 0.05
     steady_window_s: 0.5
     peak_min_amplitude_n: 0.05
+    # robust estimates (deviation, issue #14; null / null gives the literal ones): a zero-phase 10 Hz
+    # low-pass of the measured force, peaks and overshoot counted only above 4 sigma of the filtered
+    # noise, f_d / f_s bounded to [1/2, 2] in (17). With 0.2 N of F/T noise the literal estimates
+    # never meet Remark 3 (benchmarks/roveda_noise.py).
+    force_filter_cutoff_hz: 10.0
+    peak_noise_sigmas: 4.0
+    force_ratio_max: 2.0
 task:
   force_target_n: 10.0
   force_axis: [-1.0, 0.0, 0.0]        # the measured force on the robot is along -x

@@ -126,6 +126,30 @@ def test_literal_li_ge_with_saturated_actuators_fails(tmp_path, capsys):
     assert "status: failed (no trial succeeded: 2 of 2 trials failed" in console
 
 
+def test_roveda_force_tracking_with_literal_estimates_under_noise_is_not_ok(tmp_path, capsys):
+    """Issue #14's second run: 0.2 N of F/T noise and the paper's raw estimates (noise peaks taken as
+    force peaks, ξ grows ≈ 10 per trial): Remark 3 is never met, and the run says so."""
+    code, console, summary = _run(["ur10_force_tracking", "--set", "plant.sensors.force_noise_n=0.2",
+                                   "--set", "learner.params.force_filter_cutoff_hz=null",
+                                   "--set", "learner.params.force_ratio_max=null", "--set", "learner.trials=3"],
+                                  tmp_path, capsys)
+    assert code == 1 and summary["status"] == "not_converged"
+    assert summary["status_reason"].startswith("Remark 3's exit conditions (|P_Gp| <= 0.1, |P_xi| <= 0.05) not met")
+    assert "status: not_converged (Remark 3" in console
+    xi = [t["xi"] for t in summary["trials"]]
+    assert xi[0] == 1.0 and xi[2] > xi[1] > 10.0     # ξ keeps growing on noise peaks
+
+
+def test_roveda_force_tracking_meets_remark_3_under_noise_with_robust_estimates(tmp_path, capsys):
+    code, console, summary = _run(["ur10_force_tracking", "--set", "plant.sensors.force_noise_n=0.2"],
+                                  tmp_path, capsys)
+    assert code == 0 and summary["status"] == "ok", summary.get("status_reason")
+    last = summary["metrics"]["last"]
+    assert abs(last["P_Gp"]) <= 0.1 and abs(last["P_xi"]) <= 0.05 and summary["metrics"]["trials_run"] <= 8
+    # ... and the TRUE force of the exit trial is within 10 % of f_d (the learner saw only the noisy one)
+    assert last["force_max_n"] < 11.0 and abs(last["force_final_n"] - 10.0) < 1.0
+
+
 def test_bad_input_exits_2_and_a_failed_run_exits_1(tmp_path, capsys):
     assert main(["run", "planar2dof_ilc", "--set", "task.failure.force_max_n=-1", "--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err

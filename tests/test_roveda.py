@@ -427,8 +427,11 @@ def _force_trajectory(t, f, i0=0):
                                      "logged": declarations(RovedaForceTrackingImpedance.logged)})
 
 
+LITERAL_ESTIMATES = {"force_filter_cutoff_hz": None, "force_ratio_max": None}
+
+
 def test_force_tracking_learner_updates_17_18_22_23_and_exits_by_remark_3():
-    lrn = RovedaForceTrackingLearner(_learner_ctx(), gain_rate_gp=1.0, gain_rate_xi=10.0)
+    lrn = RovedaForceTrackingLearner(_learner_ctx(), gain_rate_gp=1.0, gain_rate_xi=10.0, **LITERAL_ESTIMATES)
     sink = _GainSink()
     lrn.prepare(sink, 1)
     assert sink.gains == (1.0, 1.0)
@@ -451,6 +454,36 @@ def test_force_tracking_learner_updates_17_18_22_23_and_exits_by_remark_3():
     lrn2 = RovedaForceTrackingLearner(_learner_ctx())
     lrn2.prepare(sink, 1)
     assert not lrn2.update(1, _force_trajectory(t, f)).get("stop")
+
+
+@pytest.mark.parametrize("zeta, n_peaks", [(0.15, 2), (0.4, 1)])   # ζ = 0.4: a_2 = 0.08 N is in the noise
+def test_force_tracking_estimates_hold_under_sensor_noise(zeta, n_peaks):
+    """0.2 N of white noise on the 125 Hz force: the robust estimates find the response's own
+    damping and overshoot; the noise alone (an over-damped response) is no overshoot."""
+    rng = np.random.default_rng(3)
+    t, f = _step_response(zeta, wn=15.0, T=6.0)
+    noisy = f + rng.normal(0.0, 0.2, f.size)
+    lrn = RovedaForceTrackingLearner(_learner_ctx())
+    lrn.prepare(_GainSink(), 1)
+    m = lrn.update(1, _force_trajectory(t, noisy))
+    assert m["n_peaks"] == n_peaks and m["xi_c"] == pytest.approx(zeta, abs=0.05)
+    assert m["force_noise_n"] == pytest.approx(0.2, rel=0.2)
+    assert m["P_xi"] == pytest.approx((10.0 - f.max()) / 10.0, abs=0.01)     # eq. (24) on the clean peak
+    t, f = _step_response(1.0, wn=15.0, T=6.0)
+    lrn = RovedaForceTrackingLearner(_learner_ctx())
+    lrn.prepare(_GainSink(), 1)
+    m = lrn.update(1, _force_trajectory(t, f + rng.normal(0.0, 0.2, f.size)))
+    assert m["n_peaks"] == 0 and m["xi_c"] == 1.0 and m["f_max"] == m["f_s"]
+    assert m["stop"]                                                         # Remark 3 met: no overshoot
+
+
+def test_force_tracking_gain_step_is_bounded_when_contact_is_lost():
+    t = np.arange(0, 4, DT)
+    f = np.where(t < 1.0, 10.0, 0.01)          # touched, then bounced off: f_s ≈ 0
+    lrn = RovedaForceTrackingLearner(_learner_ctx())
+    lrn.prepare(_GainSink(), 1)
+    m = lrn.update(1, _force_trajectory(t, f))
+    assert m["R_Gp"] == pytest.approx(1.0) and lrn.gp == pytest.approx(2.0)   # f^d / f_s clipped to 2
 
 
 def test_force_tracking_learner_without_contact_stops():

@@ -79,6 +79,24 @@ Three learners, all driven by :func:`impctl.learning.runner.run_trials`:
     "P_ξ ≤ 0.05" would accept any overshoot. On exit the gains are not updated: the learned
     result is the exit trial's G_p and ξ.
 
+    Robustness to F/T-sensor noise (our deviation, issue #14; ``force_filter_cutoff_hz: null``
+    restores the literal estimates). With 0.2 N of white noise on a 125 Hz force, the literal
+    estimates fail: noise wiggles are taken as the force peaks (a_2 > a_1 gives ξ_c < 0, R_ξ > 1
+    and ξ grows ≈ 10 per trial), and f_max carries the noise's own maximum (≈ +4σ, so |P_ξ|
+    ≤ 0.05 is out of reach). The learner therefore estimates from what it measured, cleaned:
+    - f is low-passed without phase lag (Butterworth, ``filtfilt``, ``force_filter_cutoff_hz``,
+      default 10 Hz: the contact modes are ≈ 1–6 Hz for plate stiffness 1e3–2e4 N/m; equal
+      attenuation of both peaks leaves their ratio, hence eq. (21), unchanged);
+    - the noise of the filtered force is estimated from the measurement itself, σ_f = g σ̂,
+      σ̂ = 1.4826 MAD(f_raw − f_filtered) and g the filter's white-noise gain; peaks count only
+      when their amplitude above f_s AND their prominence exceed max(peak_min_amplitude_n,
+      ``peak_noise_sigmas`` σ_f);
+    - f_max is the filtered maximum when it stands out of the noise (by the same threshold)
+      above f_s, else f_s (no overshoot);
+    - the correction of G_p per trial is bounded: f^d / f_s is clipped to
+      [1 / ``force_ratio_max``, ``force_ratio_max``] in (17) (a trial that lost contact,
+      f_s ≈ 0, otherwise multiplies G_p by hundreds and the next trial diverges).
+
 Simulation notes (UR10 with Table I friction, measured; see benchmarks/roveda_reproduction.py):
 Table I's friction on the example-robot-data UR10 is stiff compared with the link inertias
 (M₆₆ ≈ 5.7e-4 kg·m² carries η1 = 3.49 N·m·s/rad and, with the tanh smoothing v_s = 0.01 rad/s,
@@ -472,16 +490,32 @@ class FrictionLeastSquaresLearner(_FrictionLearnerBase):
 
 
 def coupled_damping_ratio(t: np.ndarray, force: np.ndarray, f_s: float, f_start: float,
-                          min_amplitude: float) -> tuple[float, int]:
+                          min_amplitude: float, prominence: float | None = None) -> tuple[float, int]:
     """ξ_c of the force response and the number of peaks used (see the module docstring).
 
     Peaks of ``force`` above the steady state ``f_s`` with amplitude a = peak − f_s above
-    ``min_amplitude`` (N). Two or more: Roveda eq. (21) on a_1, a_2. One: from the overshoot
-    a_1 / (f_s − f_start). None: 1.0.
+    ``min_amplitude`` (N) (and, when given, a prominence of at least ``prominence`` N: noise
+    wiggles on a peak's flank are not peaks). a_1 is the first peak that counts, a_2 the peak right
+    after it if it counts too (successive peaks, one period apart). Two: Roveda eq. (21) on a_1,
+    a_2. One: from the overshoot a_1 / (f_s − f_start). None: 1.0.
     """
-    _, values = find_peaks_above(t, force, f_s)
+    if prominence is None:
+        _, values = find_peaks_above(t, force, f_s)
+    else:
+        from scipy.signal import find_peaks  # deferred: heavy SciPy import
+
+        y = np.asarray(force, dtype=float)
+        idx, _ = find_peaks(y, height=f_s, prominence=prominence)
+        values = y[idx]
     amps = values - f_s
-    amps = amps[amps > min_amplitude]
+    big = np.flatnonzero(amps > min_amplitude)
+    if big.size:
+        # the first peak that counts and, if it counts too, the one right after it (eq. (21) takes
+        # successive peaks, one period apart — not the next large one further down the trial)
+        j = int(big[0])
+        amps = amps[j:j + 2] if j + 1 < amps.size and amps[j + 1] > min_amplitude else amps[j:j + 1]
+    else:
+        amps = amps[:0]
     if amps.size >= 2:
         return float(logarithmic_decrement_damping(amps[:2])), 2   # Roveda eq. (21)
     if amps.size == 1:
@@ -500,9 +534,12 @@ class RovedaForceTrackingLearner(Learner):
     Params: target_force_n f^d (N; must equal the controller's); force_gain_init G_p(1)
     (V-B: 1); damping_ratio_init ξ(1) (V-B: 1); gain_rate_gp G_Gp (V-B: 1); gain_rate_xi G_ξ
     (V-B: 10); tolerance_gp |P_Gp| target (Remark 3: 0.1); tolerance_xi |P_ξ| target
-    (Remark 3: 0.05); steady_window_s (s) for f_s; peak_min_amplitude_n (N).
+    (Remark 3: 0.05); steady_window_s (s) for f_s; peak_min_amplitude_n (N);
+    force_filter_cutoff_hz (Hz, zero-phase low-pass of the measured force; null: the literal raw
+    estimates); peak_noise_sigmas (peaks and overshoot must exceed this many σ of the filtered
+    noise); force_ratio_max (bound on f^d / f_s in (17), ≥ 1; null: unbounded).
     Metrics per trial: Gp, xi (the values USED), xi_c, n_peaks, f_s, f_max (N), P_Gp, P_xi,
-    R_Gp, R_xi, contact_time_s.
+    R_Gp, R_xi, contact_time_s, force_noise_n (σ̂ of the measured force, N).
     """
 
     requires = (TracksForce,)
@@ -511,7 +548,8 @@ class RovedaForceTrackingLearner(Learner):
     def __init__(self, context: LearnerContext, target_force_n: float = 10.0, force_gain_init: float = 1.0,
                  damping_ratio_init: float = 1.0, gain_rate_gp: float = 1.0, gain_rate_xi: float = 10.0,
                  tolerance_gp: float = 0.1, tolerance_xi: float = 0.05, steady_window_s: float = 0.5,
-                 peak_min_amplitude_n: float = 0.05):
+                 peak_min_amplitude_n: float = 0.05, force_filter_cutoff_hz: float | None = 10.0,
+                 peak_noise_sigmas: float = 4.0, force_ratio_max: float | None = 2.0):
         super().__init__(context)
         self.f_d = _check_positive("target_force_n", target_force_n)
         self.gp = float(force_gain_init)
@@ -525,6 +563,27 @@ class RovedaForceTrackingLearner(Learner):
         self.tol_xi = _check_positive("tolerance_xi", tolerance_xi)
         self.window = _check_positive("steady_window_s", steady_window_s)
         self.min_amp = _check_positive("peak_min_amplitude_n", peak_min_amplitude_n, allow_zero=True)
+        nyquist = 0.5 / context.control_dt_s
+        self.filter = None
+        self.noise_gain = 1.0
+        if force_filter_cutoff_hz is not None:
+            from scipy.signal import butter, filtfilt  # deferred: heavy SciPy import
+
+            fc = _check_positive("force_filter_cutoff_hz", force_filter_cutoff_hz, upper=nyquist)
+            if fc >= nyquist:
+                raise ImpctlError(f"learner.params.force_filter_cutoff_hz: expected < {nyquist:g} Hz (the "
+                                  f"Nyquist frequency of the {1 / context.control_dt_s:g} Hz loop), got {fc}")
+            self.filter = butter(2, fc / nyquist)
+            # white-noise gain of filtfilt: the rms of the zero-phase impulse response's samples
+            impulse = np.zeros(1001)
+            impulse[500] = 1.0
+            self.noise_gain = float(np.sqrt(np.sum(filtfilt(*self.filter, impulse) ** 2)))
+        self.noise_sigmas = _check_positive("peak_noise_sigmas", peak_noise_sigmas, allow_zero=True)
+        self.ratio_max = None
+        if force_ratio_max is not None:
+            self.ratio_max = _check_positive("force_ratio_max", force_ratio_max)
+            if self.ratio_max < 1:
+                raise ImpctlError(f"learner.params.force_ratio_max: expected >= 1 or null, got {force_ratio_max!r}")
         self.history: list[dict] = []
         self.exit_trial: int | None = None
 
@@ -558,17 +617,38 @@ class RovedaForceTrackingLearner(Learner):
         i0 = int(contact[0])
         dt = trajectory.metadata.get("control_dt_s", self.context.control_dt_s)
         n_win = max(1, int(round(self.window / dt)))
+        f_raw = f
+        noise = 0.0
+        threshold, prominence = self.min_amp, None
+        if self.filter is not None and f.size > 3 * len(self.filter[0]) + 1:
+            from scipy.signal import filtfilt  # deferred: heavy SciPy import
+
+            # zero-phase low-pass and the noise it leaves (module docstring, "Robustness")
+            f = filtfilt(*self.filter, f_raw)
+            resid = (f_raw - f)[i0:]
+            if resid.size:
+                # the residual holds the noise above the cut-off only: variance σ²(1 − g²)
+                mad = 1.4826 * float(np.median(np.abs(resid - np.median(resid))))
+                noise = mad / math.sqrt(max(1.0 - self.noise_gain**2, 1e-6))
+            threshold = max(self.min_amp, self.noise_sigmas * self.noise_gain * noise)
+            prominence = threshold
         tail = f[max(i0, f.size - n_win):]
         f_s = float(np.mean(tail))
-        f_max = float(np.max(f))
-        xi_c, n_peaks = coupled_damping_ratio(t[i0:], f[i0:], f_s, float(f[i0]), self.min_amp)
-        R_gp = self.f_d / f_s - 1.0 if f_s > 0 else math.inf     # Roveda eq. (17)
+        f_max = float(np.max(f[i0:]))
+        if prominence is not None and f_max - f_s <= threshold:
+            f_max = f_s        # no overshoot out of the noise
+        xi_c, n_peaks = coupled_damping_ratio(t[i0:], f[i0:], f_s, float(f[i0]), threshold, prominence)
+        ratio = self.f_d / f_s if f_s > 0 else math.inf
+        if self.ratio_max is not None:
+            ratio = min(max(ratio, 1.0 / self.ratio_max), self.ratio_max)   # deviation: bounded step
+        R_gp = ratio - 1.0                                         # Roveda eq. (17)
         R_xi = 1.0 - xi_c                                          # Roveda eq. (22)
         P_gp = (self.f_d - f_s) / self.f_d                        # Roveda eq. (19)
         P_xi = (self.f_d - f_max) / self.f_d                      # Roveda eq. (24)
         done = abs(P_gp) <= self.tol_gp and abs(P_xi) <= self.tol_xi   # Remark 3
         rec = {**used, "xi_c": xi_c, "n_peaks": n_peaks, "f_s": f_s, "f_max": f_max, "P_Gp": P_gp,
-               "P_xi": P_xi, "R_Gp": R_gp, "R_xi": R_xi, "contact_time_s": float(t[i0])}
+               "P_xi": P_xi, "R_Gp": R_gp if math.isfinite(R_gp) else None, "R_xi": R_xi,
+               "contact_time_s": float(t[i0]), "force_noise_n": noise}
         if done:
             self.exit_trial = k
             reason = (f"exit conditions met at trial {k}: |P_Gp| = {abs(P_gp):.4f} <= {self.tol_gp:g}, "
