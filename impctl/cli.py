@@ -193,6 +193,39 @@ def _cmd_identify(args) -> int:
     return EXIT_OK
 
 
+def _cmd_sweep(args) -> int:
+    from .scenario import load_scenario
+    from .sweep import DaskEngine, LocalEngine, SweepProgress, make_spec, run_sweep
+
+    base = load_scenario(args.scenario, args.set or [], seed=args.seed)
+    # plots and viewer pages cost more than many variants: off unless asked (--set outputs.plots=true)
+    fixed = ["outputs.plots=false", "outputs.viewer=false", *(args.set or [])]
+    spec = make_spec(args.grid or [], args.random or [], args.samples, args.seeds, base.seed, fixed)
+    out = Path(args.out) if args.out else Path("results") / f"sweep_{base.name}"
+    if args.engine == "dask":
+        engine = DaskEngine(args.scheduler)
+    else:
+        if args.scheduler:
+            raise ImpctlError("--scheduler is for --engine dask")
+        engine = LocalEngine(args.workers)
+    print(f"sweep {base.name}: engine {engine.name} ({engine.workers} workers), results {out}/", file=sys.stderr)
+    try:
+        result = run_sweep(args.scenario, spec, out, engine,
+                           make_progress=lambda total, done: SweepProgress(total, done))
+    finally:
+        if hasattr(engine, "close"):
+            engine.close()
+    counts = ", ".join(f"{k} {v}" for k, v in sorted(result.statuses.items()))
+    print(f"variants: {len(result.rows)} of {result.n_total} finished ({result.n_skipped} from an earlier run, "
+          f"{result.n_run} now in {result.elapsed_s:.1f} s); statuses: {counts or 'none'}")
+    if result.table_path:
+        print(f"table: {result.table_path}")
+    if result.interrupted:
+        print("interrupted: finished variants are kept; run the same command again to resume", file=sys.stderr)
+        return 130
+    return EXIT_OK if all(r["status"] == "ok" for r in result.rows) else EXIT_FAILED
+
+
 def build_parser() -> argparse.ArgumentParser:
     from ._version import __version__
 
@@ -248,6 +281,30 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, metavar="N",
                    help="override the scenario's seed (a non-negative integer; a log uses no randomness)")
     p.set_defaults(func=_cmd_identify)
+    p = sub.add_parser("sweep", help="run a scenario over a grid / random sample of keys and seeds",
+                       description="Run every variant of SCENARIO (grid x random samples x seeds) as a normal "
+                       "run in its own folder under DIR/variants/, and write DIR/results.parquet (every "
+                       "resolved key, metric and status; query it with DuckDB). Finished variants are "
+                       "skipped when run again (resume); Ctrl-C keeps them. Exit 0 when every variant is ok, "
+                       "1 when some are not, 2 when the sweep cannot run.")
+    p.add_argument("scenario", help="scenario YAML file or bundled scenario name")
+    p.add_argument("--grid", action="append", metavar="KEY=V1,V2,...",
+                   help="values of one key, e.g. environment.stiffness_npm=1000,5000,20000 (repeatable: "
+                   "the Cartesian product)")
+    p.add_argument("--random", action="append", metavar="KEY=DIST",
+                   help="a random key: uniform(lo,hi), loguniform(lo,hi), normal(mean,std), randint(lo,hi), "
+                   "choice(a,b,...) (repeatable)")
+    p.add_argument("--samples", type=int, metavar="N", help="number of random draws (needs --random)")
+    p.add_argument("--seeds", type=int, default=1, metavar="N",
+                   help="seeds per variant: the scenario's seed, +1, ... (default 1)")
+    p.add_argument("--seed", type=int, metavar="N", help="base seed (default: the scenario's); also seeds the draws")
+    p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a key in every variant (repeatable)")
+    p.add_argument("--out", metavar="DIR", help="sweep directory (default results/sweep_<name>)")
+    p.add_argument("--engine", choices=("local", "dask"), default="local",
+                   help="local: a process pool on this machine (default); dask: a Dask distributed cluster")
+    p.add_argument("--workers", type=int, metavar="N", help="local engine: processes (default: the cores)")
+    p.add_argument("--scheduler", metavar="ADDR", help="dask engine: scheduler address, e.g. tcp://host:8786")
+    p.set_defaults(func=_cmd_sweep)
     return parser
 
 
