@@ -226,6 +226,30 @@ def _cmd_sweep(args) -> int:
     return EXIT_OK if all(r["status"] == "ok" for r in result.rows) else EXIT_FAILED
 
 
+def _cmd_atlas(args) -> int:
+    from .atlas import method_entry, methods, run_atlas
+    from .sweep import DaskEngine, LocalEngine, SweepProgress
+
+    if args.method == "list":
+        for name, entry in methods().items():
+            print(f"  {name:10s} {entry['title']}")
+        return EXIT_OK
+    method_entry(args.method)
+    out = Path(args.out) if args.out else Path("results") / f"atlas_{args.method}"
+    engine = DaskEngine(args.scheduler) if args.engine == "dask" else LocalEngine(args.workers)
+    try:
+        run_atlas(args.method, out, engine, seeds=args.seeds, stream=sys.stderr,
+                  make_progress=lambda total, done: SweepProgress(total, done))
+    except KeyboardInterrupt:
+        print("interrupted: finished variants are kept; run the same command again to resume", file=sys.stderr)
+        return 130
+    finally:
+        if hasattr(engine, "close"):
+            engine.close()
+    print(f"atlas: {out}/index.html")
+    return EXIT_OK
+
+
 def build_parser() -> argparse.ArgumentParser:
     from ._version import __version__
 
@@ -305,6 +329,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--workers", type=int, metavar="N", help="local engine: processes (default: the cores)")
     p.add_argument("--scheduler", metavar="ADDR", help="dask engine: scheduler address, e.g. tcp://host:8786")
     p.set_defaults(func=_cmd_sweep)
+    p = sub.add_parser("atlas", help="map a method's operating envelope against its baseline (heat maps)",
+                       description="Run the robustness atlas of METHOD (an entry of impctl/atlas/methods.yaml; "
+                       "'list' lists them): one sweep per map and side (method, baseline), heat maps of the "
+                       "success rate and the headline metric, DIR/*.png and DIR/index.html. Resumable.")
+    p.add_argument("method", help="atlas entry (roveda, li_ge, duan, ...) or 'list'")
+    p.add_argument("--out", metavar="DIR", help="atlas directory (default results/atlas_<method>)")
+    p.add_argument("--seeds", type=int, metavar="N", help="seeds per cell (default: the entry's, else 1)")
+    p.add_argument("--engine", choices=("local", "dask"), default="local", help="as for impctl sweep")
+    p.add_argument("--workers", type=int, metavar="N", help="local engine: processes (default: the cores)")
+    p.add_argument("--scheduler", metavar="ADDR", help="dask engine: scheduler address")
+    p.set_defaults(func=_cmd_atlas)
     return parser
 
 
