@@ -13,6 +13,7 @@ from __future__ import annotations
 import base64
 import html
 import math
+import textwrap
 from importlib import resources
 from pathlib import Path
 
@@ -87,7 +88,7 @@ def _draw(path: Path, title: str, mp: dict, panels: list[tuple[str, np.ndarray, 
             ax.set_yticks(range(len(ys)), [f"{v:g}" if isinstance(v, (int, float)) else str(v) for v in ys])
             ax.set_xlabel(mp["x"]["label"])
             ax.set_ylabel(mp["y"]["label"])
-            ax.set_title(f"{label}\n{name}", fontsize=9)
+            ax.set_title(textwrap.fill(label, 52) + f"\n{name}", fontsize=9)
             fig.colorbar(im, ax=ax, shrink=0.8)
     fig.suptitle(title, fontsize=10)
     FigureCanvasAgg(fig)
