@@ -202,6 +202,7 @@ def _cmd_sweep(args) -> int:
     fixed = ["outputs.plots=false", "outputs.viewer=false", *(args.set or [])]
     spec = make_spec(args.grid or [], args.random or [], args.samples, args.seeds, base.seed, fixed)
     out = Path(args.out) if args.out else Path("results") / f"sweep_{base.name}"
+    engine: DaskEngine | LocalEngine
     if args.engine == "dask":
         engine = DaskEngine(args.scheduler)
     else:
@@ -236,7 +237,8 @@ def _cmd_atlas(args) -> int:
         return EXIT_OK
     method_entry(args.method)
     out = Path(args.out) if args.out else Path("results") / f"atlas_{args.method}"
-    engine = DaskEngine(args.scheduler) if args.engine == "dask" else LocalEngine(args.workers)
+    engine: DaskEngine | LocalEngine = (DaskEngine(args.scheduler) if args.engine == "dask"
+                                        else LocalEngine(args.workers))
     try:
         run_atlas(args.method, out, engine, seeds=args.seeds, stream=sys.stderr,
                   make_progress=lambda total, done: SweepProgress(total, done))

@@ -45,8 +45,8 @@ def _cell_stats(rows: list[dict], xkey, ykey, xs, ys, metric) -> tuple[np.ndarra
             if not cell:
                 continue
             success[iy, ix] = np.mean([r.get("status") == "ok" for r in cell])
-            vals = [r.get(metric) for r in cell]
-            vals = [float(v) for v in vals if isinstance(v, (int, float)) and not isinstance(v, bool)
+            raw = [r.get(metric) for r in cell]
+            vals = [float(v) for v in raw if isinstance(v, (int, float)) and not isinstance(v, bool)
                     and math.isfinite(v)]
             if vals:
                 value[iy, ix] = float(np.median(vals))

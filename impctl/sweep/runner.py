@@ -67,7 +67,7 @@ def run_variant(scenario: str, overrides: list[str], seed: int, out_dir: str) ->
 
     try:
         s = load_scenario(scenario, overrides, seed=seed)
-        result = run_scenario(s, out_dir)
+        result = run_scenario(s, Path(out_dir))
     except ImpctlError as exc:
         return {"status": "invalid", "status_reason": str(exc)}
     return summary_row(result.summary)

@@ -17,6 +17,7 @@ import itertools
 import json
 import math
 import re
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -157,8 +158,8 @@ def _draw(rng: np.random.Generator, name: str, params: tuple):
     return params[int(rng.integers(len(params)))]
 
 
-def make_spec(grid: list[str] = (), random: list[str] = (), samples: int | None = None, seeds: int = 1,
-              base_seed: int = 0, fixed: list[str] = ()) -> SweepSpec:
+def make_spec(grid: Sequence[str] = (), random: Sequence[str] = (), samples: int | None = None, seeds: int = 1,
+              base_seed: int = 0, fixed: Sequence[str] = ()) -> SweepSpec:
     g, r = parse_grid(list(grid)), parse_random(list(random))
     both = sorted(set(g) & set(r))
     if both:

@@ -9,6 +9,7 @@ from __future__ import annotations
 import io
 import json
 import math
+from collections.abc import Sequence
 from pathlib import Path
 
 from ..exceptions import ImpctlError
@@ -38,7 +39,7 @@ def _column(pa, values: list):
     return pa.array(text, type=pa.string())
 
 
-def rows_to_table(rows: list[dict], lead: list[str] = ()):
+def rows_to_table(rows: list[dict], lead: Sequence[str] = ()):
     pa, _ = _pyarrow()
     keys: list[str] = []
     seen = set()
@@ -51,7 +52,7 @@ def rows_to_table(rows: list[dict], lead: list[str] = ()):
     return pa.table({k: _column(pa, [r.get(k) for r in rows]) for k in keys})
 
 
-def write_table(path: Path, rows: list[dict], lead: list[str] = ()) -> Path:
+def write_table(path: Path, rows: list[dict], lead: Sequence[str] = ()) -> Path:
     _, pq = _pyarrow()
     table = rows_to_table(rows, lead)
     buf = io.BytesIO()
