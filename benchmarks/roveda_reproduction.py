@@ -12,11 +12,15 @@ Parts:
   force     section IV / V-B: trials to meet |P_Gp| <= 0.1 and |P_xi| <= 0.05 for plate stiffness
             1e3, 5e3, 2e4 N/m, with and without (compensated) Table I friction in the plant.
 
-Setup (all parts): UR10 of example-robot-data with 0.1 kg·m² armature per joint (plant and
-nominal); q0 = (−π/2, −π/2, π/2, −π/2, −π/2, 0) rad (MuJoCo Menagerie's UR "home"; the +x motion
-is tangential, so x and R_z are the excited task directions, as in V-A); plant = nominal with
+Setup (all parts): UR10 of example-robot-data as loaded (no armature; ``--armature 0.1`` gives
+the 0.1 kg·m² per joint that the scenarios carried before implicit friction integration);
+q0 = (−π/2, −π/2, π/2, −π/2, −π/2, 0) rad (MuJoCo Menagerie's UR "home"; the +x motion is
+tangential, so x and R_z are the excited task directions, as in V-A); plant = nominal with
 link masses ×1.02 (a rigid-body error of the size of Roveda Table VI's torque residuals) and
-Table I friction (Stribeck reading, v_s = 0.01 rad/s); control 125 Hz (8 ms), physics 0.25 ms.
+Table I friction (Stribeck reading, v_s = 0.01 rad/s); control 125 Hz (8 ms), physics 1 ms with
+the friction integrated implicitly (``--physics-dt``, ``--friction-integration``), torques acting
+one control period late (``--actuation-delay``, as the bundled scenarios). Issue #12's before:
+``--armature 0.1 --physics-dt 0.00025 --friction-integration explicit --actuation-delay 0``.
 Reference of V-A: x^d = x0 + h (c − sin(2πc)/2π), c = 0:0.001:1 sampled at 125 Hz, i.e. T = 8 s;
 h = 0.2 m (the paper gives no h), starting at t = 0.5 s; trials of 9.5 s.
 """
@@ -51,19 +55,24 @@ from impctl.learning.roveda import (
 from impctl.learning.runner import StopRule, run_trials
 from impctl.model import load_robot
 from impctl.references import CycloidalReference
+from impctl.sim.actuators import Actuator
 from impctl.sim.contact import MassSpringDamperPlane
 from impctl.sim.plant import Plant
 from impctl.sim.simulator import Simulator
 
 CONTROL_DT = 0.008
-PHYSICS_DT = 0.00025
-ARMATURE = 0.1
+# set from the command line in main()
+PHYSICS_DT = 0.001
+ARMATURE = 0.0
+FRICTION_INTEGRATION = "implicit"
+ACTUATION_DELAY = 1
 MASS_SCALE = 1.02
 H_M, T_S, T0_S = 0.2, 8.0, 0.5
 FRICTION_DURATION = T0_S + T_S + 1.0
 
 
-def ur10(armature=ARMATURE):
+def ur10(armature=None):
+    armature = ARMATURE if armature is None else armature
     robot = load_robot("ur10")
     return with_armature(robot, armature) if armature else robot
 
@@ -90,8 +99,9 @@ def contexts(nominal, reference, duration, q0):
 class FrictionTask:
     """Free motion along x (V-A) with the friction-compensated impedance."""
 
-    def __init__(self, nominal=None, plant_robot=None, physics_dt=PHYSICS_DT, duration=FRICTION_DURATION,
-                 T=T_S):
+    def __init__(self, nominal=None, plant_robot=None, physics_dt=None, duration=FRICTION_DURATION,
+                 T=T_S, friction_integration=None):
+        physics_dt = PHYSICS_DT if physics_dt is None else physics_dt
         robot = ur10()
         self.nominal = robot if nominal is None else nominal
         plant_robot = robot.perturbed(mass_scale=MASS_SCALE) if plant_robot is None else plant_robot
@@ -100,8 +110,10 @@ class FrictionTask:
         self.reference = CycloidalReference(p0, p0 + np.array([H_M, 0.0, 0.0]), T, t0=T0_S)
         self.duration = duration
         self.plant = Plant(plant_robot, friction=Exponential.roveda_table_i(),
-                           torque_limit_nm=robot.effort_limit)
-        self.sim = Simulator(self.plant, physics_dt_s=physics_dt, control_dt_s=CONTROL_DT)
+                           torque_limit_nm=robot.effort_limit,
+                           friction_integration=friction_integration or FRICTION_INTEGRATION)
+        self.sim = Simulator(self.plant, physics_dt_s=physics_dt, control_dt_s=CONTROL_DT,
+                             actuator=Actuator(6, ACTUATION_DELAY))
         self.ctx, self.lctx = contexts(self.nominal, self.reference, duration, self.q0)
         self.controller = RovedaFrictionImpedance(self.ctx)   # V-A: M 5, K [5000×3, 250×3], ξ 0.7
 
@@ -138,15 +150,18 @@ def header(title):
 def part_setup(out):
     header("Setup: integration of Table I friction on the UR10 (free motion, no compensation, T = 2 s)")
     rows = []
-    for arm, dt in ((0.0, 1e-3), (0.0, 1e-4), (ARMATURE, 1e-3), (ARMATURE, 5e-4), (ARMATURE, 2.5e-4)):
+    cases = [("explicit", 0.0, 1e-3), ("explicit", 0.0, 1e-4), ("explicit", 0.1, 1e-3), ("explicit", 0.1, 2.5e-4),
+             ("implicit", 0.0, 1e-3), ("implicit", 0.0, 2.5e-4), ("implicit", 0.1, 1e-3)]
+    for mode, arm, dt in cases:
         robot = ur10(arm)
-        task = FrictionTask(nominal=robot, plant_robot=robot, physics_dt=dt, duration=3.0, T=2.0)
+        task = FrictionTask(nominal=robot, plant_robot=robot, physics_dt=dt, duration=3.0, T=2.0,
+                            friction_integration=mode)
         tr = task.run()
         tail = np.abs(tr.v[-60:]).max(axis=0)       # last 0.48 s: the reference is at rest since 0.5 s
-        row = {"armature_kgm2": arm, "physics_dt_s": dt, "status": tr.status, "t_end_s": float(tr.t[-1]),
-               "tail_max_abs_v_radps": tail.tolist()}
+        row = {"friction_integration": mode, "armature_kgm2": arm, "physics_dt_s": dt, "status": tr.status,
+               "t_end_s": float(tr.t[-1]), "tail_max_abs_v_radps": tail.tolist()}
         rows.append(row)
-        print(f"  armature {arm:4.2f} kg·m², physics_dt {dt * 1e3:5.2f} ms: {tr.status:8s} "
+        print(f"  {mode:8s} friction, armature {arm:4.2f} kg·m², physics_dt {dt * 1e3:5.2f} ms: {tr.status:8s} "
               f"(t_end {tr.t[-1]:.3f} s); max|q̇| over the last 0.48 s (settling) [rad/s]: "
               + " ".join(f"{x:.2e}" for x in tail))
     out["setup_integration"] = rows
@@ -304,8 +319,9 @@ def force_task(k_p, plant_friction=None, compensation=None, m_p=5.0, xi_e=0.05, 
     env = MassSpringDamperPlane(m_p, k_p, 2.0 * xi_e * math.sqrt(k_p * m_p), p0 + np.array([gap, 0.0, 0.0]),
                                 [-1.0, 0.0, 0.0], contact_stiffness_npm=1e5, contact_damping_nspm=50.0)
     plant = Plant(robot.perturbed(mass_scale=MASS_SCALE), friction=plant_friction,
-                  torque_limit_nm=robot.effort_limit)
-    sim = Simulator(plant, env, physics_dt_s=PHYSICS_DT, control_dt_s=CONTROL_DT)
+                  torque_limit_nm=robot.effort_limit, friction_integration=FRICTION_INTEGRATION)
+    sim = Simulator(plant, env, physics_dt_s=PHYSICS_DT, control_dt_s=CONTROL_DT,
+                    actuator=Actuator(6, ACTUATION_DELAY))
     ctx, lctx = contexts(robot, ref, duration, q0)
     ctx = dataclasses.replace(ctx, friction=compensation)
     ctrl = RovedaForceTrackingImpedance(ctx)     # V-B: M 10, K [100×3, 10×3], f^d 10 N, contact at 5 N
@@ -344,19 +360,25 @@ def part_force(out, quick, compensation=None):
             k_eff = k_p * 1e5 / (k_p + 1e5)
             print(f"  k_p = {k_p:7.0f} N/m (static K_e with the contact spring {k_eff:7.0f} N/m): "
                   f"{res.stop_reason} ({secs:.1f} s)")
+            def fmt(x, spec):
+                return "none" if x is None else format(x, spec)   # a diverged trial has no figures
+
             for rec in res.trials:
-                xi_c = "  none" if rec["xi_c"] is None else f"{rec['xi_c']:6.3f}"
-                print(f"    trial {rec['k']}: Gp {rec['Gp']:6.3f}  ξ {rec['xi']:7.3f}  ξ_c {xi_c} "
-                      f"({rec['n_peaks']} peaks)  f_s {rec['f_s']:7.3f} N  f_max {rec['f_max']:7.3f} N  "
-                      f"P_Gp {rec['P_Gp']:+.4f}  P_ξ {rec['P_xi']:+.4f}  settles (±5 % of f^d) "
-                      f"{rec['settle_s']:.2f} s after contact")
+                g = rec.get
+                print(f"    trial {rec['k']} ({rec['status']}): Gp {fmt(g('Gp'), '6.3f')}  ξ {fmt(g('xi'), '7.3f')}  "
+                      f"ξ_c {fmt(g('xi_c'), '6.3f')} ({g('n_peaks')} peaks)  f_s {fmt(g('f_s'), '7.3f')} N  "
+                      f"f_max {fmt(g('f_max'), '7.3f')} N  P_Gp {fmt(g('P_Gp'), '+.4f')}  "
+                      f"P_ξ {fmt(g('P_xi'), '+.4f')}  settles (±5 % of f^d) "
+                      f"{fmt(g('settle_s'), '.2f')} s after contact")
             done = "exit conditions met" in res.stop_reason
             last = res.trials[-1]
+            p_gp = None if last.get("P_Gp") is None else abs(last["P_Gp"])
+            p_xi = None if last.get("P_xi") is None else abs(last["P_xi"])
             res_all[f"{label} | k_p={k_p:g}"] = {
                 "trials": res.trials, "trials_to_exit": len(res.trials) if done else None,
-                "final_abs_P_Gp": abs(last["P_Gp"]), "final_abs_P_xi": abs(last["P_xi"])}
+                "final_abs_P_Gp": p_gp, "final_abs_P_xi": p_xi}
             print(f"    -> trials needed: {len(res.trials) if done else 'not within 8'}; final |P_Gp| = "
-                  f"{abs(last['P_Gp']):.4f} (paper achieved 0.05), |P_ξ| = {abs(last['P_xi']):.4f} "
+                  f"{fmt(p_gp, '.4f')} (paper achieved 0.05), |P_ξ| = {fmt(p_xi, '.4f')} "
                   f"(paper achieved 0.025)")
     out["force"] = res_all
 
@@ -367,8 +389,16 @@ def main(argv=None):
     ap.add_argument("--quick", action="store_true", help="fewer iterations, one stiffness")
     ap.add_argument("--json", help="also write the figures to this JSON file")
     ap.add_argument("--kappa-f", type=float, default=0.1, help="κ_f of the Roveda rule (V-A: 0.01-0.1)")
+    ap.add_argument("--armature", type=float, default=0.0, help="armature added to every joint (kg·m²)")
+    ap.add_argument("--physics-dt", type=float, default=0.001, help="physics step (s)")
+    ap.add_argument("--friction-integration", choices=("implicit", "explicit"), default="implicit")
+    ap.add_argument("--actuation-delay", type=int, default=1, help="actuation delay (control periods)")
     args = ap.parse_args(argv)
+    global ARMATURE, PHYSICS_DT, FRICTION_INTEGRATION, ACTUATION_DELAY
+    ARMATURE, PHYSICS_DT = args.armature, args.physics_dt
+    FRICTION_INTEGRATION, ACTUATION_DELAY = args.friction_integration, args.actuation_delay
     out: dict = {"control_dt_s": CONTROL_DT, "physics_dt_s": PHYSICS_DT, "armature_kgm2": ARMATURE,
+                 "friction_integration": FRICTION_INTEGRATION, "actuation_delay_steps": ACTUATION_DELAY,
                  "plant_mass_scale": MASS_SCALE, "reference": {"h_m": H_M, "T_s": T_S, "t0_s": T0_S}}
     t0 = time.perf_counter()
     if args.part in ("all", "setup"):

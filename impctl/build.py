@@ -31,6 +31,7 @@ from .references import REFERENCE_KINDS, Reference, reference_from_config
 from .schema import Scenario
 from .schema.sections import ENVIRONMENT_KINDS, Perturbation, Plant, Robot
 from .schema.types import FrozenDict, describe, thaw
+from .sim.actuators import Actuator
 from .sim.contact import (
     ForcePulses,
     FreeSpace,
@@ -171,6 +172,9 @@ def plant_parts(
         except ModelError as exc:
             w.fail("plant.payload", str(exc))
     friction = friction_model(w, cfg.friction, "plant.friction", robot.nv)
+    if cfg.sensors.joint_velocity == "differentiated" and robot.nq != robot.nv:
+        w.fail("plant.sensors.joint_velocity",
+               f"differentiated needs nq = nv; {robot.name} has nq={robot.nq}, nv={robot.nv}")
     limits: np.ndarray | None = None
     if cfg.torque_limits == "urdf":
         limits = robot.effort_limit
@@ -413,7 +417,8 @@ def build(scenario: Scenario) -> Experiment:
     plant: PlantModel | FlexibleJointPlant
     if p.actuators is None:
         plant = PlantModel(p.plant_robot, friction=p.plant_friction, torque_limit_nm=p.torque_limits,
-                           contact_frame=p.robot.tool_frame)
+                           contact_frame=p.robot.tool_frame, joint_damping=scenario.plant.joint_damping == "urdf",
+                           friction_integration=scenario.simulation.friction_integration)
     else:
         plant = flexible = FlexibleJointPlant(p.plant_robot, p.actuators, friction=p.plant_friction,
                                               torque_limit_nm=p.torque_limits, contact_frame=p.robot.tool_frame)
@@ -427,7 +432,8 @@ def build(scenario: Scenario) -> Experiment:
             )
     env = environment_model(scenario.environment, p.tool0)
     sim_cfg = scenario.simulation
-    s = scenario.plant.sensors
+    pl = scenario.plant
+    s = pl.sensors
     simulator = Simulator(
         plant,
         env,
@@ -435,10 +441,13 @@ def build(scenario: Scenario) -> Experiment:
         control_dt_s=sim_cfg.control_dt_s,
         integrator=sim_cfg.integrator,
         joint_sensor=JointStateSensor(
-            p.robot.nq, p.robot.nv, s.joint_position_noise_rad, s.joint_velocity_noise_radps
+            p.robot.nq, p.robot.nv, s.joint_position_noise_rad, s.joint_velocity_noise_radps,
+            velocity=s.joint_velocity, dt_s=sim_cfg.control_dt_s, velocity_cutoff_hz=s.joint_velocity_cutoff_hz,
         ),
         force_sensor=ForceTorqueSensor(s.force_noise_n, s.force_noise, s.force_cutoff_hz, sim_cfg.control_dt_s),
         velocity_bound_radps=sim_cfg.velocity_bound_radps,
+        actuator=Actuator(p.robot.nv, pl.actuation_delay_steps, pl.actuator_bandwidth_hz),
+        sensing_delay_steps=pl.sensing_delay_steps,
     )
     params = thaw(scenario.controller.params)
     controller = _component_errors(w, p.controller_cls, "controller.params",

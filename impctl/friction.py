@@ -268,6 +268,15 @@ class FrictionModel:
             )
         return self._eval(v)
 
+    def velocity_slope(self, v: ArrayLike) -> FloatArray:
+        """∂h_f,j/∂q̇_j at ``v`` (n,) [N·m·s/rad]: each joint's friction depends on its own
+        velocity only, so the velocity Jacobian is this diagonal. Central difference with
+        step δ = 1e-7·max(1, |q̇|) rad/s (subclasses may override with the analytic slope);
+        used by the simulator's implicit friction integration."""
+        v = np.asarray(v, dtype=np.float64)
+        d = 1e-7 * np.maximum(1.0, np.abs(v))
+        return (self._eval(v + d) - self._eval(v - d)) / (2.0 * d)
+
     def torque_many(self, V: ArrayLike) -> FloatArray:
         """h_f for N velocity samples: ``V`` of shape (N, n) -> (N, n)."""
         return self._eval(self._check_samples(V, "torque_many"))
@@ -421,6 +430,11 @@ class ViscousCoulomb(FrictionModel):
         if self._has_offset and self.offset is not None:
             h += self.offset
         return h
+
+    def velocity_slope(self, v: ArrayLike) -> FloatArray:
+        """Analytic ∂h_f/∂q̇ = viscous + coulomb·(1 − tanh²(q̇/v_s))/v_s [N·m·s/rad], shape (n,)."""
+        t = np.tanh(np.asarray(v, dtype=np.float64) * self._inv_vs)
+        return self.viscous + self.coulomb * self._inv_vs * (1.0 - t * t)
 
     def regressor(self, V: ArrayLike) -> FloatArray:
         V = self._check_samples(V, "regressor")

@@ -94,6 +94,9 @@ class Logged:
 SENSOR_LOGGED = (
     Logged("q_measured", ("nq",), "rad", "the joint position sensor's output (when it adds noise)"),
     Logged("v_measured", ("nv",), "rad/s", "the joint velocity sensor's output (when it adds noise)"),
+    Logged("tau_applied", ("nv",), "N·m",
+           "torque that reached the joints (after delay and lag; mean over the physics sub-steps), "
+           "when the actuator is not ideal"),
 )
 """What the simulator itself records in ``info`` beside the controller's quantities."""
 

@@ -8,7 +8,8 @@ A plant that differs from what the controller knows is a *perturbed copy*
 Sources, by :func:`load_robot`:
 - a name from example-robot-data's installed files (``ur10``, ``ur5``, ``ur3``, ``panda``),
 - a name from the bundled ``robot_models/`` (``planar_2dof``, ``wam_4dof``, ...),
-- a path to a URDF file.
+- a path to a URDF file, or to an MJCF file (``.xml``/``.mjcf``, MuJoCo's format, read by
+  Pinocchio's ``buildModelFromMJCF``; e.g. ``robot_models/planar_2dof/planar_2dof.xml``).
 """
 
 from __future__ import annotations
@@ -21,6 +22,8 @@ import pinocchio as pin
 
 from .exceptions import ModelError
 from .resources import bundled_robot_models, example_robot_data_share
+
+MJCF_SUFFIXES = (".xml", ".mjcf")
 
 
 @dataclass(frozen=True)
@@ -73,7 +76,8 @@ class RobotModel:
     Attributes:
         name: robot name (example-robot-data name, bundled name, or URDF stem).
         model: the ``pin.Model`` (do not mutate; use :meth:`perturbed`).
-        urdf_path: the URDF it was built from (for visual meshes), or None.
+        urdf_path: the model file it was built from (URDF, or MJCF for an ``.xml``/``.mjcf``
+            path; for visual meshes), or None.
         package_dirs: directories where ``package://`` URIs resolve.
         tool_frame: the default end-effector frame name.
         q_home: a nominal configuration (rad), shape (nq,).
@@ -281,6 +285,12 @@ class RobotModel:
         """(collision, visual) geometry models, loaded on demand from the URDF's meshes."""
         if self.urdf_path is None:
             raise ModelError(f"robot {self.name!r} has no URDF file to load visual geometry from")
+        if Path(self.urdf_path).suffix.lower() in MJCF_SUFFIXES:
+            path = str(self.urdf_path)
+            return (
+                pin.buildGeomFromMJCF(self.model, path, pin.GeometryType.COLLISION),
+                pin.buildGeomFromMJCF(self.model, path, pin.GeometryType.VISUAL),
+            )
         collision = pin.buildGeomFromUrdf(
             self.model, str(self.urdf_path), pin.GeometryType.COLLISION, package_dirs=list(self.package_dirs)
         )
@@ -300,7 +310,7 @@ def available_robots() -> dict[str, str]:
 def load_robot(
     name_or_path: str, *, tool_frame: str | None = None, gravity_mps2=None, armature_kgm2=None
 ) -> RobotModel:
-    """Load a robot by example-robot-data name, bundled name, or URDF path.
+    """Load a robot by example-robot-data name, bundled name, URDF path or MJCF path.
 
     ``tool_frame`` overrides the default end-effector frame; ``gravity_mps2`` (shape (3,))
     overrides Pinocchio's default (0, 0, −9.81) m/s²; ``armature_kgm2`` adds reflected rotor
@@ -322,19 +332,21 @@ def load_robot(
         default_frame, name = "", name_or_path
     else:
         urdf = Path(name_or_path)
-        if urdf.suffix.lower() != ".urdf" or not urdf.is_file():
+        if urdf.suffix.lower() not in (".urdf", *MJCF_SUFFIXES) or not urdf.is_file():
             known = ", ".join(sorted(available_robots()))
             raise ModelError(
                 f"unknown robot {name_or_path!r}: not a known name and not an existing .urdf file; "
-                f"known robots: {known}"
+                f"known robots: {known}; an MJCF robot is a path to an existing .xml or .mjcf file"
             )
         urdf = urdf.resolve()
         package_dirs = (str(urdf.parent), str(urdf.parent.parent))
         default_frame, name = "", urdf.stem
+    mjcf = urdf.suffix.lower() in MJCF_SUFFIXES
     try:
-        model = pin.buildModelFromUrdf(str(urdf))
+        model = pin.buildModelFromMJCF(str(urdf)) if mjcf else pin.buildModelFromUrdf(str(urdf))
     except (RuntimeError, ValueError) as exc:
-        raise ModelError(f"cannot build a Pinocchio model from {urdf}: {exc}") from exc
+        kind = "MJCF" if mjcf else "URDF"
+        raise ModelError(f"cannot build a Pinocchio model from the {kind} file {urdf}: {exc}") from exc
     if model.njoints <= 1:
         raise ModelError(f"{urdf} has no movable joints; impctl needs at least one")
     if locked:

@@ -31,6 +31,8 @@ robot:
   gravity_mps2: [0.0, 0.0, -9.81]     # normal to the plane of motion: no gravity torque (see above)
   q0: [-1.0471975511965976, 2.0943951023931953]   # [-pi/3, 2pi/3] rad
 plant:
+  actuation_delay_steps: 1            # a torque acts one control period after the measurement it came from (a real
+                                      # robot's fieldbus; impctl.sim.actuators); 0 gives the ideal loop
   torque_limits: urdf                 # 100 N m, never reached
 environment:
   kind: free

@@ -24,6 +24,8 @@ robot:
   gravity_mps2: [0.0, 0.0, -9.81]
   q0: home                            # [0, -pi/2, pi/2, -pi/2, -pi/2, 0] rad
 plant:
+  actuation_delay_steps: 1            # a torque acts one control period after the measurement it came from (a real
+                                      # robot's fieldbus; impctl.sim.actuators); 0 gives the ideal loop
   torque_limits: urdf
 environment:
   kind: free

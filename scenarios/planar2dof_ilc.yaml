@@ -11,6 +11,8 @@ robot:
   gravity_mps2: [0.0, -9.81, 0.0]     # the arm moves in a vertical plane (gravity along -y)
   q0: [-1.0471975512, 2.0943951024]   # [-pi/3, 2pi/3] rad (Li/Ge section 4); tip at (0.2, 0)
 plant:
+  actuation_delay_steps: 1            # a torque acts one control period after the measurement it came from (a real
+                                      # robot's fieldbus; impctl.sim.actuators); 0 gives the ideal loop
   perturbation:
     mass_scale: 1.2
   friction:

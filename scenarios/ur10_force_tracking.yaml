@@ -6,7 +6,8 @@
 # its own mass, under-damped (a car-door-like part) — is unknown to the controller.
 # Figures: benchmarks/roveda_reproduction.py.
 #
-# robot.armature_kgm2 adds reflected rotor inertia to the nominal model AND the plant (see ur10_friction_learning.yaml).
+# The robot is the example-robot-data UR10 as loaded (no added rotor inertia; until issue #12 the
+# scenario added 0.1 kg m^2 per joint and ran physics at 0.25 ms, see ur10_friction_learning.yaml).
 # The plant has no friction here (it isolates the force-tracking learner; the benchmark also runs it
 # with Table I friction compensated by the friction learner's result).
 name: ur10_force_tracking
@@ -15,9 +16,11 @@ seed: 0
 robot:
   name: ur10
   tool_frame: tool0
-  armature_kgm2: 0.1
   q0: [-1.5707963268, -1.5707963268, 1.5707963268, -1.5707963268, -1.5707963268, 0.0]
 plant:
+  actuation_delay_steps: 0            # NOT the learning scenarios' 1 period: with one 8 ms period of delay the V-B
+                                      # contact loop of the bare UR10 (no added rotor inertia) diverges in trial 1
+                                      # (measured, issue #12; with 0.1 kg m^2 armature per joint it stays stable)
   perturbation:
     mass_scale: 1.02
   friction: null
@@ -79,7 +82,7 @@ task:
     saturation_fraction_max: 0.05     # joint torques at the URDF limits in > 5 % of the samples
 simulation:
   duration_s: 10.0
-  physics_dt_s: 0.00025
+  physics_dt_s: 0.001
   control_dt_s: 0.008
 outputs:
   plots: true

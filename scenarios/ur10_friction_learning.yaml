@@ -5,19 +5,20 @@
 # compensation (G from R(:, 0)), k = 1 with Table IV, then eqs. (6)-(10); exits: rho, n, sigma.
 # Figures: benchmarks/roveda_reproduction.py (the closing note of issue #5).
 #
-# robot.armature_kgm2: reflected rotor inertia, applied to the loaded model, hence to the nominal
-# model AND the plant (RobotModel.with_armature).
-# Without it Table I's friction on the bare example-robot-data wrist (M66 = 5.7e-4 kg m^2) diverges at
-# physics_dt 1 ms and chatters at 0.1 ms (see impctl/learning/roveda.py).
+# The robot is the example-robot-data UR10 as loaded (no added rotor inertia): Table I's friction is
+# stiff against the bare wrist (M66 = 5.7e-4 kg m^2), so the simulator integrates it implicitly
+# (simulation.friction_integration: implicit, the default; see impctl/sim/plant.py) and runs at 1 ms.
+# Until issue #12 the scenario added 0.1 kg m^2 of armature per joint and ran physics at 0.25 ms.
 name: ur10_friction_learning
 description: Roveda III / V-A — friction parameters learned over repetitions of a free x motion (UR10)
 seed: 0
 robot:
   name: ur10
   tool_frame: tool0
-  armature_kgm2: 0.1                  # MuJoCo Menagerie's UR10e value for every joint (see above)
   q0: [-1.5707963268, -1.5707963268, 1.5707963268, -1.5707963268, -1.5707963268, 0.0]  # +x is tangential
 plant:
+  actuation_delay_steps: 1            # a torque acts one control period after the measurement it came from (a real
+                                      # robot's fieldbus; impctl.sim.actuators); 0 gives the ideal loop
   perturbation:
     mass_scale: 1.02                  # the controller's rigid-body model is 2 % off (cf. Table VI residuals)
   friction:
@@ -60,7 +61,7 @@ task:
   force_axis: [1.0, 0.0, 0.0]
 simulation:
   duration_s: 9.5
-  physics_dt_s: 0.00025               # Table I friction is stiff: see impctl/learning/roveda.py
+  physics_dt_s: 0.001                 # with implicit friction (explicit would diverge within 16 ms)
   control_dt_s: 0.008                 # 125 Hz, as the paper's UR10 controller
 outputs:
   plots: true

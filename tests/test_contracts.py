@@ -32,7 +32,7 @@ def test_logged_quantities_are_the_declared_ones(name, tmp_path):
     traj = exp.simulator.run(exp.controller, exp.reference, exp.q0, exp.v0, duration_s=doc.simulation.duration_s,
                              rng=np.random.default_rng(0))
     declared = {entry.name: entry for entry in type(exp.controller).logged}
-    sensors = {"q_measured", "v_measured"} & set(traj.info)  # the simulator's own (impctl.logged.SENSOR_LOGGED)
+    sensors = {"q_measured", "v_measured", "tau_applied"} & set(traj.info)  # the simulator's own (impctl.logged.SENSOR_LOGGED)
     # and the flexible-joint plant's actuator logs (impctl.sim.flexible.LOGGED)
     sensors |= {entry.name for entry in getattr(exp.simulator.plant, "logged", ())}
     assert set(traj.info) - sensors == set(declared), (set(traj.info) ^ set(declared))

@@ -110,8 +110,9 @@ def test_scalar_where_a_mapping_is_expected(tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert code == 2
     assert err == (
-        f"impctl: error: {f}: plant: expected a mapping with keys [friction, motor, payload, perturbation, sensors, "
-        "torque_limits, transmission], got int 5"
+        f"impctl: error: {f}: plant: expected a mapping with keys [actuation_delay_steps, actuator_bandwidth_hz, "
+        "friction, joint_damping, motor, payload, perturbation, sensing_delay_steps, sensors, torque_limits, "
+        "transmission], got int 5"
     )
     raw = read_yaml(QUICKSTART)
     raw["controller"]["params"] = "stiff"

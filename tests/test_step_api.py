@@ -21,8 +21,9 @@ from impctl.sim.simulator import Simulator
 SHORT = {
     "duan_doll_box": ["simulation.duration_s=2.5"],  # the first push starts at 2 s
     "duan_placement": ["simulation.duration_s=0.6"],
-    "ur10_force_tracking": ["simulation.duration_s=2.0"],
-    "ur10_friction_learning": ["simulation.duration_s=1.0"],
+    # as before issue #12: explicit friction needs the added armature and 0.25 ms
+    "ur10_force_tracking": ["simulation.duration_s=2.0", "robot.armature_kgm2=0.1", "simulation.physics_dt_s=0.00025"],
+    "ur10_friction_learning": ["simulation.duration_s=1.0", "robot.armature_kgm2=0.1", "simulation.physics_dt_s=0.00025"],
 }
 FIELDS = ("t", "q", "v", "tau", "wrench_measured", "wrench_true", "tool_position", "tool_rotation", "env_state")
 # the frozen loop predates the flexible-joint plant (it integrates (q, v) only): those scenarios
@@ -34,8 +35,19 @@ RUN_SCENARIOS = [
 ]
 
 
+# the frozen loop knows none of the later plant effects: they are switched off for the comparison
+IDEAL = [
+    "simulation.friction_integration=explicit",
+    "plant.actuation_delay_steps=0",
+    "plant.sensing_delay_steps=0",
+    "plant.actuator_bandwidth_hz=null",
+    "plant.joint_damping=none",
+    "plant.sensors.joint_velocity=measured",
+]
+
+
 def _run(name, monkeypatch, use_frozen):
-    overrides = [*SHORT.get(name, ["simulation.duration_s=0.5"]), "outputs.plots=false", "outputs.viewer=false"]
+    overrides = [*SHORT.get(name, ["simulation.duration_s=0.5"]), *IDEAL, "outputs.plots=false", "outputs.viewer=false"]
     scenario = load_scenario(name, overrides)
     if scenario.is_learning:
         scenario = load_scenario(name, [*overrides, "learner.trials=2", "learner.keep_trials=all"])

@@ -310,6 +310,14 @@ def _from_scenario(source: Path, out_dir: Path | None, seed_override: int | None
     ss = np.random.SeedSequence(seed)
     rng_ref, rng_train, rng_val = (np.random.default_rng(s) for s in ss.spawn(3))
     true, plant_friction, torque_limit = plant_parts(where, sc.plant, robot)
+    # the excitation run's simulator is the ideal loop: refuse plant effects it would ignore
+    for key, ideal in (("actuation_delay_steps", 0), ("sensing_delay_steps", 0), ("actuator_bandwidth_hz", None),
+                       ("joint_damping", "urdf")):
+        if getattr(sc.plant, key) != ideal:
+            raise _err(file, f"plant.{key}", f"not supported by impctl identify (got {getattr(sc.plant, key)}); "
+                       f"accepted: {ideal}")
+    if sc.plant.sensors.joint_velocity != "measured":
+        raise _err(file, "plant.sensors.joint_velocity", "not supported by impctl identify; accepted: measured")
     sensors = sc.plant.sensors
     sensor_noise = (sensors.joint_position_noise_rad, sensors.joint_velocity_noise_radps)
 

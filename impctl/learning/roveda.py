@@ -100,13 +100,12 @@ Three learners, all driven by :func:`impctl.learning.runner.run_trials`:
 Simulation notes (UR10 with Table I friction, measured; see benchmarks/roveda_reproduction.py):
 Table I's friction on the example-robot-data UR10 is stiff compared with the link inertias
 (M₆₆ ≈ 5.7e-4 kg·m² carries η1 = 3.49 N·m·s/rad and, with the tanh smoothing v_s = 0.01 rad/s,
-a Coulomb slope η3/v_s = 100 N·m·s/rad). A fixed-step integration then needs h < 2/(M⁻¹₆₆ c):
-at physics_dt = 1 ms the state diverges within 16 ms; at 0.1 ms joint 6 sits in a numerical
-limit cycle at ±0.142 rad/s. The experiments therefore add a reflected rotor inertia of
-0.1 kg·m² per joint (the value MuJoCo Menagerie's UR10e model uses for every joint class) to
-the plant AND to the controller's nominal model (rotor inertia is a datasheet value); with it
-1 ms still leaves joint 5 in a limit cycle (±0.019 rad/s), 0.5 ms is marginal and 0.25 ms is
-clean, so the UR10 scenarios use control_dt = 8 ms (the paper's 125 Hz) and physics_dt = 0.25 ms.
+a Coulomb slope η3/v_s = 100 N·m·s/rad). An EXPLICIT fixed-step friction update needs
+h < 2/(M⁻¹₆₆ c): at physics_dt = 1 ms the state diverges within 16 ms; at 0.1 ms joint 6 sits in
+a numerical limit cycle at ±0.142 rad/s. Until issue #12 the scenarios therefore added 0.1 kg·m²
+of rotor inertia per joint and ran physics at 0.25 ms. The simulator now integrates friction
+implicitly (linearised in the velocity update, :mod:`impctl.sim.plant`), and the UR10 scenarios
+run the robot as loaded at control_dt = 8 ms (the paper's 125 Hz) and physics_dt = 1 ms.
 """
 
 from __future__ import annotations

@@ -139,11 +139,31 @@ parameter values are checked against the joint count in :func:`impctl.build.chec
 
 
 class Sensors(Section):
+    """Sensor noise (rad, rad/s, N), the wrench low-pass (Hz), and where the joint velocity comes
+    from: ``measured`` (true + noise) or ``differentiated`` (backward difference of the measured
+    position over the control period, low-passed at ``joint_velocity_cutoff_hz``; what a UR or
+    Franka reports; see :class:`impctl.sim.sensors.JointStateSensor`)."""
+
     joint_position_noise_rad: NonNegFloat = 0.0
     joint_velocity_noise_radps: NonNegFloat = 0.0
     force_noise_n: NonNegFloat = 0.0
     force_noise: choice(("gaussian", "uniform")) = "gaussian"  # type: ignore[valid-type]
     force_cutoff_hz: PositiveFloat | None = None
+    joint_velocity: choice(("measured", "differentiated")) = "measured"  # type: ignore[valid-type]
+    joint_velocity_cutoff_hz: PositiveFloat | None = None
+
+    @model_validator(mode="after")
+    def _velocity_source(self) -> Sensors:
+        if self.joint_velocity == "differentiated":
+            if self.joint_velocity_noise_radps > 0:
+                raise fail(
+                    "has no effect with joint_velocity: differentiated (the velocity noise comes from "
+                    "joint_position_noise_rad); set it to 0",
+                    subpath=("joint_velocity_noise_radps",),
+                )
+        elif self.joint_velocity_cutoff_hz is not None:
+            raise fail("applies only to joint_velocity: differentiated", subpath=("joint_velocity_cutoff_hz",))
+        return self
 
 
 def _torque_limits(value: Any) -> Any:
@@ -211,7 +231,12 @@ class Motor(Section):
 
 class Plant(Section):
     """The simulated truth: the robot perturbed, a payload, friction, torque limits, sensors, and
-    optionally elastic transmissions and DC motors (the flexible-joint plant, :mod:`impctl.sim.flexible`)."""
+    optionally elastic transmissions and DC motors (the flexible-joint plant, :mod:`impctl.sim.flexible`);
+    and the effects between controller and robot (:mod:`impctl.sim.actuators`): a command acts
+    ``actuation_delay_steps`` control periods after the measurement it came from, measurements
+    arrive ``sensing_delay_steps`` periods late, the applied torque follows the command through a
+    first-order lag of ``actuator_bandwidth_hz`` (null: ideal), and the URDF's joint damping acts
+    (``joint_damping: urdf``) or not (``none``)."""
 
     perturbation: Perturbation = Perturbation()
     payload: Payload | None = None
@@ -230,6 +255,10 @@ class Plant(Section):
         if self.motor is not None and self.transmission is None:
             raise fail("a motor needs a plant.transmission section (stiffness, rotor inertia)", subpath=("motor",))
         return self
+    actuation_delay_steps: NonNegInt = 0
+    sensing_delay_steps: NonNegInt = 0
+    actuator_bandwidth_hz: PositiveFloat | None = None
+    joint_damping: choice(("urdf", "none")) = "urdf"  # type: ignore[valid-type]
 
 
 # --- environment -----------------------------------------------------------------------------------
@@ -498,8 +527,13 @@ class Rates(Section):
 
 
 class Simulation(Rates):
+    """A run scenario's rates, its length, and how the plant's joint friction and damping enter the
+    semi-implicit Euler velocity update: ``implicit`` (linearised, stable for stiff friction at a
+    1 ms step) or ``explicit`` (see :mod:`impctl.sim.plant`)."""
+
     NULL_IS_EMPTY = False
     duration_s: PositiveFloat
+    friction_integration: choice(("implicit", "explicit")) = "implicit"  # type: ignore[valid-type]
 
     @model_validator(mode="after")
     def _duration(self) -> Simulation:

@@ -1,9 +1,20 @@
 """Time integrators on the configuration manifold (``pin.integrate``).
 
-``semi_implicit_euler``: v⁺ = v + a(q, v) h, q⁺ = q ⊕ v⁺ h — symplectic for a
-conservative system, first order. ``rk4``: classical fourth-order Runge–Kutta of
-(q, v) with the input held over the step (zero-order hold), q-increments composed on
-the manifold. Both take ``accel(q, v) -> a`` (nv,).
+``semi_implicit_euler``: v⁺ = v + a(q, v) h, q⁺ = q ⊕ v⁺ h, first order. It is symplectic
+only for a separable Hamiltonian (constant mass matrix, e.g. a point mass in a potential);
+written in (q, q̇) with a configuration-dependent M(q) it is NOT symplectic, and energy drifts
+steadily in free motion: measured on the 4-DoF WAM swinging freely for 5 s from
+q_home + (0.3, 0.8, 0.2, 0.5) rad, |ΔE| reaches 4.7 J at h = 1 ms and 2.7 J at 0.25 ms for
+a peak kinetic energy of ~23 J. Its strength is elsewhere: with the plant's implicit friction
+and damping (:meth:`impctl.sim.plant.Plant.velocity_update`) it stays stable under stiff
+friction, and it is the cheapest step (one forward-dynamics pass). ``rk4``: classical
+fourth-order Runge–Kutta of (q, v) with the input held over the step (zero-order hold),
+q-increments composed on the manifold; four passes per step, |ΔE| ≈ 1.5e-7 J on the same swing
+at 1 ms; friction is explicit in its stages. Both take ``accel(q, v) -> a`` (nv,).
+
+Which to use (the scenario files state their choice): ``rk4`` for free or lightly damped
+motion (accuracy), ``semi_implicit_euler`` with implicit friction for stiff joint friction and
+stiff contact (stability at a 1 ms step).
 """
 
 from __future__ import annotations

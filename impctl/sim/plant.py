@@ -1,11 +1,32 @@
 """The simulated plant: the TRUE robot (possibly perturbed from the nominal model),
-its joint friction and torque limits. Controllers never see this object.
+its joint friction, joint damping and torque limits. Controllers never see this object.
 
 Forward dynamics (Pinocchio's articulated-body algorithm with external forces):
 
-    M(q) q̈ + C(q, q̇) q̇ + g(q) = sat(τ) − h_f(q̇) + J_cᵀ f_c
+    M(q) q̈ + C(q, q̇) q̇ + g(q) = sat(τ) − h_f(q̇) − B q̇ + J_cᵀ f_c
 
-f_c is the contact force (N, world axes) applied at the tool frame's origin.
+f_c is the contact force (N, world axes) applied at the tool frame's origin; B = diag(URDF
+``<dynamics damping>``) when ``joint_damping`` is on (N·m·s/rad).
+
+The plant interface the simulator uses (a second plant kind, e.g. flexible joints, provides
+the same): :meth:`Plant.saturate`, :meth:`Plant.contact_point_state`, the derivative
+:meth:`Plant.acceleration` (for RK4) and :meth:`Plant.velocity_update` (the velocity half of a
+semi-implicit Euler step). The simulator never reads anything else of the plant.
+
+Implicit friction (``friction_integration="implicit"``, the scenario default; semi-implicit Euler
+only — RK4 evaluates friction explicitly in its stages).
+Friction and damping act joint by joint, so their velocity Jacobian is diagonal,
+D(q̇) = diag(∂h_f,j/∂q̇_j) + B. Linearising them about the current velocity in the velocity
+update (as MuJoCo's ``implicitfast`` does for joint damping) gives
+
+    (M(q) + h D) (q̇⁺ − q̇) = h (τ − C q̇ − g − h_f(q̇) − B q̇ + J_cᵀ f_c)
+
+which is the articulated-body algorithm run with the armature raised by h·D: one ``aba`` call,
+no extra factorisation. Stiff friction (the smoothed Coulomb slope h_c/v_s, or a large viscous
+coefficient on a light wrist) then stays stable at a step where the explicit update
+(q̇⁺ = q̇ + h M⁻¹(…)) needs h < 2 m_jj/D_jj. Negative slopes (the falling branch of a Stribeck
+curve) are clipped at 0: only the dissipative part is implicit, so M + hD stays positive
+definite. ``"explicit"`` keeps the plain update (bit-identical to impctl before this option).
 """
 
 from __future__ import annotations
@@ -17,6 +38,7 @@ from ..exceptions import ImpctlError
 from ..model import RobotModel
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+FRICTION_INTEGRATION = ("implicit", "explicit")
 
 
 class Plant:
@@ -24,13 +46,25 @@ class Plant:
 
     Args:
         robot: the true model (a perturbed copy of the nominal one, typically).
-        friction: object with ``torque(v) -> (nv,)`` (see :mod:`impctl.friction`) or None.
+        friction: object with ``torque(v) -> (nv,)`` (see :mod:`impctl.friction`) or None;
+            implicit integration also uses its ``velocity_slope(v)``.
         torque_limit_nm: symmetric limits |τ_j| ≤ limit_j (N·m), shape (nv,), or None.
         contact_frame: frame where contact forces act and the F/T sensor sits.
+        joint_damping: apply the URDF's joint damping B (``model.damping``, N·m·s/rad).
+        friction_integration: ``"implicit"`` or ``"explicit"`` (the default here, the update impctl
+            always had; scenarios default to ``"implicit"``, ``simulation.friction_integration``),
+            see the module docstring.
     """
 
     def __init__(
-        self, robot: RobotModel, friction=None, torque_limit_nm=None, contact_frame: str | None = None
+        self,
+        robot: RobotModel,
+        friction=None,
+        torque_limit_nm=None,
+        contact_frame: str | None = None,
+        *,
+        joint_damping: bool = True,
+        friction_integration: str = "explicit",
     ):
         self.robot = robot
         self.model = robot.model
@@ -46,6 +80,14 @@ class Plant:
             self._neg_limit = -lim
         else:
             self.torque_limit = None
+        if friction_integration not in FRICTION_INTEGRATION:
+            raise ImpctlError(
+                f"friction integration must be one of {', '.join(FRICTION_INTEGRATION)}, got {friction_integration!r}"
+            )
+        self.friction_integration = friction_integration
+        damping = np.array(self.model.damping, dtype=float)
+        self.joint_damping = np.asarray(damping if joint_damping else np.zeros(self.nv))
+        self._has_damping = bool(np.any(self.joint_damping != 0.0))
         self.contact_frame = contact_frame or robot.tool_frame
         self.frame_id = robot.frame_id(self.contact_frame)
         frame = self.model.frames[self.frame_id]
@@ -55,6 +97,17 @@ class Plant:
         for _ in range(self.model.njoints):
             self._fext.append(pin.Force.Zero())
         self._local_force = pin.Force.Zero()
+        # implicit friction / damping: a private copy of the model whose armature carries h·D
+        self._implicit = friction_integration == "implicit" and (friction is not None or self._has_damping)
+        if self._implicit:
+            self._model_implicit = pin.Model(self.model)
+            self._data_implicit = self._model_implicit.createData()
+            self._armature = np.array(self.model.armature, dtype=float)
+
+    @property
+    def has_dissipation(self) -> bool:
+        """True when the plant has joint friction or (enabled) joint damping."""
+        return self.friction is not None or self._has_damping
 
     def saturate(self, tau: np.ndarray) -> np.ndarray:
         """Torque after the actuator limits (a new array)."""
@@ -71,6 +124,13 @@ class Plant:
         vel = pin.getFrameVelocity(self.model, self.data, self.frame_id, _LWA)
         return oMf.translation, vel.linear, oMf.rotation
 
+    def _external(self, force_world, rotation):
+        # contact force at the frame origin → the frame's local axes → the parent joint frame
+        local = self._local_force
+        local.linear = rotation.T.dot(force_world)
+        self._fext[self._joint_id] = self._frame_in_joint.act(local)
+        return self._fext
+
     def acceleration(
         self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, force_world=None, rotation=None
     ) -> np.ndarray:
@@ -78,13 +138,33 @@ class Plant:
 
         ``force_world`` None means no contact (the cheaper articulated-body pass without
         external forces); ``rotation`` is the contact frame's orientation (frame → world).
+        Friction and damping are evaluated at ``v`` (explicitly).
         """
         if self.friction is not None:
             tau = tau - self.friction.torque(v)
+        if self._has_damping:
+            tau = tau - self.joint_damping * v
         if force_world is None:
             return pin.aba(self.model, self.data, q, v, tau)
-        # contact force at the frame origin → the frame's local axes → the parent joint frame
-        local = self._local_force
-        local.linear = rotation.T.dot(force_world)
-        self._fext[self._joint_id] = self._frame_in_joint.act(local)
-        return pin.aba(self.model, self.data, q, v, tau, self._fext)
+        return pin.aba(self.model, self.data, q, v, tau, self._external(force_world, rotation))
+
+    def velocity_update(
+        self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, h: float, force_world=None, rotation=None
+    ) -> np.ndarray:
+        """q̇⁺ of one semi-implicit Euler step of ``h`` s (friction and damping implicit when
+        enabled, see the module docstring); the caller then sets q⁺ = q ⊕ q̇⁺ h."""
+        if not self._implicit:
+            return v + self.acceleration(q, v, tau, force_world, rotation) * h
+        slope = self.joint_damping.copy()
+        if self.friction is not None:
+            tau = tau - self.friction.torque(v)
+            slope += np.maximum(self.friction.velocity_slope(v), 0.0)
+        if self._has_damping:
+            tau = tau - self.joint_damping * v
+        model = self._model_implicit
+        model.armature = self._armature + h * slope
+        if force_world is None:
+            a = pin.aba(model, self._data_implicit, q, v, tau)
+        else:
+            a = pin.aba(model, self._data_implicit, q, v, tau, self._external(force_world, rotation))
+        return v + a * h

@@ -42,22 +42,61 @@ class JointStateSensor:
     The noise of a whole trial is drawn at :meth:`reset` (one vectorised draw from the
     trial's generator, so a trial's noise depends only on the seed), then read per sample;
     a trial longer than announced draws the next block from the same generator.
+
+    ``velocity="differentiated"`` reports what a UR or Franka controller reports instead of a
+    velocity measurement: the backward difference of the MEASURED position over the control
+    period, v_k = (q_k − q_{k−1}) / T, through the first-order :class:`LowPass` at
+    ``velocity_cutoff_hz`` (None: unfiltered). For a sinusoid of angular frequency ω the
+    difference has gain 2 sin(ωT/2)/(ωT) and lags by ωT/2 (half a sample); the filter adds its
+    own lag. The first sample (no previous position) reports the true velocity (+ noise).
+    Needs nq = nv (revolute/prismatic joints).
     """
 
-    def __init__(self, nq: int, nv: int, position_noise_rad: float = 0.0, velocity_noise_radps: float = 0.0):
+    def __init__(
+        self,
+        nq: int,
+        nv: int,
+        position_noise_rad: float = 0.0,
+        velocity_noise_radps: float = 0.0,
+        *,
+        velocity: str = "measured",
+        dt_s: float | None = None,
+        velocity_cutoff_hz: float | None = None,
+    ):
         if position_noise_rad < 0 or velocity_noise_radps < 0:
             raise ImpctlError("joint sensor noise standard deviations must be >= 0")
+        if velocity not in ("measured", "differentiated"):
+            raise ImpctlError(f"joint velocity source must be 'measured' or 'differentiated', got {velocity!r}")
         self.nq, self.nv = nq, nv
         self.sq, self.sv = float(position_noise_rad), float(velocity_noise_radps)
-        self.exact = self.sq == 0.0 and self.sv == 0.0
+        self.differentiated = velocity == "differentiated"
+        if self.differentiated:
+            if nq != nv:
+                raise ImpctlError(f"velocity from differentiated positions needs nq = nv, got nq={nq}, nv={nv}")
+            if dt_s is None or not dt_s > 0:
+                raise ImpctlError(f"velocity from differentiated positions needs the control period, got {dt_s}")
+            if self.sv > 0:
+                raise ImpctlError(
+                    "joint_velocity_noise_radps has no effect when the velocity is differentiated from the "
+                    "position (its noise comes from joint_position_noise_rad); set it to 0"
+                )
+            self.dt = float(dt_s)
+            self.velocity_filter = LowPass(velocity_cutoff_hz, self.dt, nv)
+        elif velocity_cutoff_hz is not None:
+            raise ImpctlError("velocity_cutoff_hz applies only to velocity: differentiated")
+        self.exact = self.sq == 0.0 and self.sv == 0.0 and not self.differentiated
         self._nq_noise = self._nv_noise = None
         self._k, self._n_block = 0, -1  # no noise until reset() hands over a generator
+        self._q_prev: np.ndarray | None = None
 
     def reset(self, rng: np.random.Generator, n_samples: int = 1):
         """Draw the noise of ``n_samples`` samples from ``rng`` (the next block is drawn from the
         same generator when a trial runs longer)."""
         self._k = 0
         self._rng, self._n_block = rng, max(1, int(n_samples))
+        self._q_prev = None
+        if self.differentiated:
+            self.velocity_filter.reset()
         self._draw()
 
     def _draw(self):
@@ -66,6 +105,7 @@ class JointStateSensor:
         self._nv_noise = rng.normal(0.0, self.sv, (n, self.nv)) if self.sv > 0 else None
 
     def measure(self, q: np.ndarray, v: np.ndarray):
+        """One sample per control step: (measured q rad, measured or differentiated v rad/s)."""
         k = self._k
         if k == self._n_block:
             self._draw()
@@ -75,6 +115,10 @@ class JointStateSensor:
             q = q + self._nq_noise[k]
         if self._nv_noise is not None:
             v = v + self._nv_noise[k]
+        if self.differentiated:
+            prev = self._q_prev
+            self._q_prev = q = np.array(q, dtype=float)
+            v = self.velocity_filter(v if prev is None else (q - prev) / self.dt).copy()
         return q, v
 
 

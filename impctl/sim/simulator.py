@@ -30,6 +30,7 @@ from ..controllers.base import Controller
 from ..exceptions import ImpctlError, SimulationDiverged
 from ..logged import SENSOR_LOGGED, declarations
 from ..trajectory import Trajectory
+from .actuators import Actuator, DelayLine
 from .contact import ContactModel, FreeSpace
 from .flexible import FlexibleJointPlant
 from .integrators import INTEGRATORS, rk4
@@ -77,7 +78,8 @@ class TrueState(NamedTuple):
     """The simulator's TRUE state at the current instant (for logging and evaluation, never
     for a controller): time (s), q (rad), v (rad/s), contact wrench [f N; μ N·m] (world axes),
     tool position (m) and rotation (tool → world), the environment's internal state, and the
-    torque applied to the plant over the last control period (N·m; zeros before any step)."""
+    torque applied to the plant over the last control period (N·m, after limits, delay and lag,
+    averaged over the physics sub-steps; zeros before any step)."""
 
     t: float
     q: np.ndarray
@@ -102,6 +104,10 @@ class Simulator:
         joint_sensor, force_sensor: measurement models (default: exact).
         velocity_bound_radps: ‖q̇‖ beyond this (or a non-finite state) counts as divergence (rad/s).
         divergence: ``"status"`` (end the trial, keep the data) or ``"raise"``.
+        actuator: the actuation path (:class:`Actuator`: delay in control periods, first-order
+            lag); default ideal (the command acts over the very control period it was computed in).
+        sensing_delay_steps: measurements reach the caller this many control periods late
+            (joint state, wrench and contact flag together; default 0).
 
     Step API: :meth:`reset` → :class:`Observation`, then :meth:`step` (one control period,
     torque held over the physics sub-steps) → :class:`Observation`. :meth:`true_state` gives
@@ -120,6 +126,8 @@ class Simulator:
         force_sensor: ForceTorqueSensor | None = None,
         velocity_bound_radps: float = 100.0,
         divergence: str = "status",
+        actuator: Actuator | None = None,
+        sensing_delay_steps: int = 0,
     ):
         if integrator not in INTEGRATORS:
             raise ImpctlError(f"unknown integrator {integrator!r}; accepted: {', '.join(INTEGRATORS)}")
@@ -135,6 +143,10 @@ class Simulator:
         self.force_sensor = force_sensor or ForceTorqueSensor(dt_s=control_dt_s)
         self.velocity_bound = float(velocity_bound_radps)
         self.divergence = divergence
+        self.actuator = actuator or Actuator(plant.nv)
+        if self.actuator.nv != plant.nv:
+            raise ImpctlError(f"actuator for {self.actuator.nv} joints, plant has {plant.nv}")
+        self._sense_line = DelayLine(sensing_delay_steps, "sensing delay (plant.sensing_delay_steps)")
         self._ready = False
         self._status, self._message = "ok", ""
 
@@ -174,11 +186,15 @@ class Simulator:
         self._flexible = hasattr(plant, "advance")
         if self._flexible:
             cast(FlexibleJointPlant, plant).reset(q, v)
+        self.actuator.reset(self.physics_dt)
+        self._sense_line.reset()
         self.joint_sensor.reset(rng, n_noise)
         self.force_sensor.reset(rng, n_noise)
         self._q, self._v = q, v
         self._k = 0
         self._tau = np.zeros(nv)
+        self._tau_applied = self._tau
+        self._applied_sum = np.zeros(nv)
         self._wrench_true = np.zeros(6)
         self._force_true = self._wrench_true[:3]
         self._status, self._message = "ok", ""
@@ -216,11 +232,19 @@ class Simulator:
             raise ImpctlError(f"step: expected {plant.nv} {what}, got shape {tau_cmd.shape}")
         tau = plant.saturate(tau_cmd)
         self._tau = tau
+        act = self.actuator
+        if not act.ideal:
+            tau = act.command(tau)  # the (delayed) command acting over this period
+        lag = act.has_lag
+        applied_sum = self._applied_sum
+        if lag:
+            applied_sum[:] = 0.0
         q, v = self._q, self._v
         pos, vel, rot = self._pos, self._vel, self._rot
         model = plant.model
         env = self.environment
         accel = plant.acceleration
+        velocity_update = plant.velocity_update
         contact_state = plant.contact_point_state
         env_force = env.force
         force_true = self._force_true
@@ -236,7 +260,11 @@ class Simulator:
                 f2 = env_force(p2, v2)  # pure: the stages may come in any order
                 return (f2 if (f2[0] or f2[1] or f2[2]) else None), r2
 
+        tau_cmd = tau
         for _ in range(self.substeps):
+            if lag:
+                tau = act.applied(tau_cmd)
+                applied_sum += tau
             if flexible:
                 # Strang splitting of links + rotors (RK4) and the motor current (exact), see sim/flexible.py
                 q, v = cast(FlexibleJointPlant, plant).advance(q, v, tau, h, None if free else external)
@@ -246,7 +274,7 @@ class Simulator:
                 if use_rk4:
                     q, v = rk4(model, q, v, lambda qq, vv, tau=tau: accel(qq, vv, tau), h)  # type: ignore[misc]
                 else:
-                    v = v + accel(q, v, tau) * h
+                    v = velocity_update(q, v, tau, h)
                     q = integrate(model, q, v * h)
             else:
                 if use_rk4:
@@ -259,7 +287,7 @@ class Simulator:
                     q, v = rk4(model, q, v, contact_accel, h)
                 else:
                     touching = force_true[0] or force_true[1] or force_true[2]
-                    v = v + accel(q, v, tau, force_true if touching else None, rot) * h
+                    v = velocity_update(q, v, tau, h, force_true if touching else None, rot)
                     q = integrate(model, q, v * h)
                 # the environment's own (first-order) step from the force at the start of the step
                 env.advance(h, force_true)
@@ -268,6 +296,7 @@ class Simulator:
                 force_true[:] = env_force(pos, vel)
         self._q, self._v = q, v
         self._pos, self._vel, self._rot = pos, vel, rot
+        self._tau_applied = applied_sum / self.substeps if lag else tau_cmd
         self._k += 1
         if not np.dot(v, v) < self._bound2 or (flexible and not cast(FlexibleJointPlant, plant).state_is_finite()):
             t = self._k * self.control_dt
@@ -292,12 +321,15 @@ class Simulator:
         else:
             wrench = self.force_sensor.measure(self._wrench_true).copy()
         actuators = cast(FlexibleJointPlant, self.plant).measurement(self._q, self._v) if self._flexible else None
+        in_contact = bool(self._force_true.any())
+        if self._sense_line.delay:
+            q, v, wrench, in_contact, actuators = self._sense_line((q, v, wrench, in_contact, actuators))
         return Observation(
             self._k * self.control_dt,
             q,
             v,
             wrench,
-            bool(self._force_true.any()),
+            in_contact,
             self._status,
             self._message,
             actuators,
@@ -320,7 +352,7 @@ class Simulator:
             np.array(self._pos),
             np.array(self._rot),
             np.array(self.environment.state()),
-            self._tau.copy(),
+            np.array(self._tau_applied),
         )
 
     # --- a whole trial with a controller -------------------------------------------------------
@@ -378,6 +410,10 @@ class Simulator:
             # what the sensors reported (learners must learn from these, not from the truth)
             info_logs["q_measured"] = log_qm = np.empty((n_steps, nq))
             info_logs["v_measured"] = log_vm = np.empty((n_steps, nv))
+        ideal_actuator = self.actuator.ideal
+        if not ideal_actuator:
+            # ``tau`` logs the command after the limits; what reached the joints (delayed, lagged)
+            info_logs["tau_applied"] = log_ta = np.empty((n_steps, nv))
         log_wrench = not (self._free and self._wrench_exact)
         ctrl_step = controller.step
         step = self.step
@@ -429,6 +465,8 @@ class Simulator:
                     if k == 0:
                         info_logs[key] = np.zeros((n_steps, *np.shape(value)))
                     info_logs[key][k] = value
+            if not ideal_actuator:
+                log_ta[k] = self._tau_applied
             if obs.status != "ok":
                 break
         n = k + 1
@@ -456,6 +494,10 @@ class Simulator:
                 "control_dt_s": self.control_dt,
                 "physics_dt_s": self.physics_dt,
                 "integrator": self.integrator,
+                "friction_integration": getattr(plant, "friction_integration", "explicit"),
+                "actuation_delay_steps": self.actuator.delay_steps,
+                "actuator_bandwidth_hz": self.actuator.bandwidth_hz,
+                "sensing_delay_steps": self._sense_line.delay,
                 "tool_frame": plant.contact_frame,
                 # the controller's declared logged quantities (name, shape, unit, role): what the
                 # metrics, plots, viewer and learners look quantities up by (impctl.logged)
