@@ -244,7 +244,8 @@ class Simulator:
         model = plant.model
         env = self.environment
         accel = plant.acceleration
-        velocity_update = plant.velocity_update
+        # the rigid plant's semi-implicit Euler velocity update (a flexible plant advances itself)
+        velocity_update = getattr(plant, "velocity_update", None)
         contact_state = plant.contact_point_state
         env_force = env.force
         force_true = self._force_true
