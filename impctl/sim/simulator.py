@@ -245,7 +245,7 @@ class Simulator:
         env = self.environment
         accel = plant.acceleration
         # the rigid plant's semi-implicit Euler velocity update (a flexible plant advances itself)
-        velocity_update = getattr(plant, "velocity_update", None)
+        velocity_update: Any = getattr(plant, "velocity_update", None)
         contact_state = plant.contact_point_state
         env_force = env.force
         force_true = self._force_true
