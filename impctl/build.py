@@ -20,6 +20,7 @@ from typing import Any, NoReturn
 import numpy as np
 
 from . import registry
+from .actuators import ActuatorParameters, actuators_from_config
 from .controllers.base import ControllerContext, KinematicsOnlyModel
 from .exceptions import ImpctlError, InvalidGains, ModelError, ScenarioError
 from .friction import FrictionModel, friction_from_config
@@ -30,6 +31,7 @@ from .references import REFERENCE_KINDS, Reference, reference_from_config
 from .schema import Scenario
 from .schema.sections import ENVIRONMENT_KINDS, Perturbation, Plant, Robot
 from .schema.types import FrozenDict, describe, thaw
+from .sim.actuators import Actuator
 from .sim.contact import (
     ForcePulses,
     FreeSpace,
@@ -38,6 +40,7 @@ from .sim.contact import (
     SpringDamperPlane,
     VaryingStiffnessPlane,
 )
+from .sim.flexible import FlexibleJointPlant
 from .sim.plant import Plant as PlantModel
 from .sim.sensors import ForceTorqueSensor, JointStateSensor
 from .sim.simulator import Simulator
@@ -169,6 +172,9 @@ def plant_parts(
         except ModelError as exc:
             w.fail("plant.payload", str(exc))
     friction = friction_model(w, cfg.friction, "plant.friction", robot.nv)
+    if cfg.sensors.joint_velocity == "differentiated" and robot.nq != robot.nv:
+        w.fail("plant.sensors.joint_velocity",
+               f"differentiated needs nq = nv; {robot.name} has nq={robot.nq}, nv={robot.nv}")
     limits: np.ndarray | None = None
     if cfg.torque_limits == "urdf":
         limits = robot.effort_limit
@@ -179,6 +185,21 @@ def plant_parts(
             w.fail("plant.torque_limits", f"expected {robot.nv} values, got {len(cfg.torque_limits)}")
         limits = np.asarray(cfg.torque_limits, dtype=float)
     return truth, friction, limits
+
+
+def actuator_parameters(w: _Where, cfg: Plant, robot: RobotModel) -> ActuatorParameters | None:
+    """``plant.transmission`` / ``plant.motor`` per joint (None: rigid joints); errors name the key."""
+    if cfg.transmission is None:
+        return None
+    if robot.nq != robot.nv:
+        w.fail("plant.transmission", f"{robot.name} has nq != nv: only revolute/prismatic joints can be elastic")
+    trans = {k: v for k, v in cfg.transmission.model_dump().items() if v is not None}
+    motor = None if cfg.motor is None else {k: v for k, v in cfg.motor.model_dump().items() if v is not None}
+    try:
+        return actuators_from_config(trans, motor, robot.nv)
+    except ImpctlError as exc:
+        head, sep, rest = str(exc).partition(": ")
+        w.fail(head if sep and head.startswith("plant.") else "plant", rest if sep else str(exc))
 
 
 # --- environment and reference --------------------------------------------------------------------
@@ -260,6 +281,7 @@ class _Parts:
     controller_cls: Any
     controller_context: ControllerContext
     controller_model: RobotModel | None
+    actuators: ActuatorParameters | None
     learner_cls: Any
     learner_context: LearnerContext | None
 
@@ -275,6 +297,7 @@ def _parts(scenario: Scenario) -> _Parts:
     except ImpctlError as exc:
         w.fail("robot.q0", str(exc))
     plant_robot, plant_friction, limits = plant_parts(w, scenario.plant, robot)
+    actuators = actuator_parameters(w, scenario.plant, robot)
     reference = reference_model(w, scenario.reference, q0, tool0)
 
     # controller: only the granted model
@@ -322,6 +345,7 @@ def _parts(scenario: Scenario) -> _Parts:
         q0=q0,
         kinematics=KinematicsOnlyModel(robot),
         rng=np.random.default_rng([scenario.seed, 0xC7A1]),
+        actuators=actuators,  # the datasheet values (Huang & Chien assume J, B, K, H known)
     )
     lcls = None
     lctx = None
@@ -340,7 +364,7 @@ def _parts(scenario: Scenario) -> _Parts:
             rng=np.random.default_rng([scenario.seed, 0xC0FFEE]),
         )
     return _Parts(robot, q0, v0, tool0, plant_robot, plant_friction, limits, reference, cls, context, ctrl_model,
-                  lcls, lctx)
+                  actuators, lcls, lctx)
 
 
 def _check_contract(w: _Where, lcls: type, lname: str, ccls: type, cname: str) -> None:
@@ -390,11 +414,26 @@ def build(scenario: Scenario) -> Experiment:
     """Build robot, plant, environment, simulator, reference, controller and learner."""
     w = _Where(scenario.source)
     p = _parts(scenario)
-    plant = PlantModel(p.plant_robot, friction=p.plant_friction, torque_limit_nm=p.torque_limits,
-                       contact_frame=p.robot.tool_frame)
+    plant: PlantModel | FlexibleJointPlant
+    if p.actuators is None:
+        plant = PlantModel(p.plant_robot, friction=p.plant_friction, torque_limit_nm=p.torque_limits,
+                           contact_frame=p.robot.tool_frame, joint_damping=scenario.plant.joint_damping == "urdf",
+                           friction_integration=scenario.simulation.friction_integration)
+    else:
+        plant = flexible = FlexibleJointPlant(p.plant_robot, p.actuators, friction=p.plant_friction,
+                                              torque_limit_nm=p.torque_limits, contact_frame=p.robot.tool_frame)
+        h_max = flexible.max_stable_step_s(p.q0)
+        if scenario.simulation.physics_dt_s > h_max:
+            w.fail(
+                "simulation.physics_dt_s",
+                f"{scenario.simulation.physics_dt_s} s is beyond RK4's stability bound {h_max:.3g} s for the "
+                f"stiffest transmission/motor mode at q0; use <= {flexible.recommended_step_s(p.q0):.3g} s "
+                "for accuracy",
+            )
     env = environment_model(scenario.environment, p.tool0)
     sim_cfg = scenario.simulation
-    s = scenario.plant.sensors
+    pl = scenario.plant
+    s = pl.sensors
     simulator = Simulator(
         plant,
         env,
@@ -402,10 +441,13 @@ def build(scenario: Scenario) -> Experiment:
         control_dt_s=sim_cfg.control_dt_s,
         integrator=sim_cfg.integrator,
         joint_sensor=JointStateSensor(
-            p.robot.nq, p.robot.nv, s.joint_position_noise_rad, s.joint_velocity_noise_radps
+            p.robot.nq, p.robot.nv, s.joint_position_noise_rad, s.joint_velocity_noise_radps,
+            velocity=s.joint_velocity, dt_s=sim_cfg.control_dt_s, velocity_cutoff_hz=s.joint_velocity_cutoff_hz,
         ),
         force_sensor=ForceTorqueSensor(s.force_noise_n, s.force_noise, s.force_cutoff_hz, sim_cfg.control_dt_s),
         velocity_bound_radps=sim_cfg.velocity_bound_radps,
+        actuator=Actuator(p.robot.nv, pl.actuation_delay_steps, pl.actuator_bandwidth_hz),
+        sensing_delay_steps=pl.sensing_delay_steps,
     )
     params = thaw(scenario.controller.params)
     controller = _component_errors(w, p.controller_cls, "controller.params",

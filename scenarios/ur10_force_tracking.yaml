@@ -6,7 +6,8 @@
 # its own mass, under-damped (a car-door-like part) — is unknown to the controller.
 # Figures: benchmarks/roveda_reproduction.py.
 #
-# robot.armature_kgm2 adds reflected rotor inertia to the nominal model AND the plant (see ur10_friction_learning.yaml).
+# The robot is the example-robot-data UR10 as loaded (no added rotor inertia; until issue #12 the
+# scenario added 0.1 kg m^2 per joint and ran physics at 0.25 ms, see ur10_friction_learning.yaml).
 # The plant has no friction here (it isolates the force-tracking learner; the benchmark also runs it
 # with Table I friction compensated by the friction learner's result).
 name: ur10_force_tracking
@@ -15,9 +16,11 @@ seed: 0
 robot:
   name: ur10
   tool_frame: tool0
-  armature_kgm2: 0.1
   q0: [-1.5707963268, -1.5707963268, 1.5707963268, -1.5707963268, -1.5707963268, 0.0]
 plant:
+  actuation_delay_steps: 0            # NOT the learning scenarios' 1 period: with one 8 ms period of delay the V-B
+                                      # contact loop of the bare UR10 (no added rotor inertia) diverges in trial 1
+                                      # (measured, issue #12; with 0.1 kg m^2 armature per joint it stays stable)
   perturbation:
     mass_scale: 1.02
   friction: null
@@ -62,6 +65,13 @@ learner:
     tolerance_xi: 0.05
     steady_window_s: 0.5
     peak_min_amplitude_n: 0.05
+    # robust estimates (deviation, issue #14; null / null gives the literal ones): a zero-phase 10 Hz
+    # low-pass of the measured force, peaks and overshoot counted only above 4 sigma of the filtered
+    # noise, f_d / f_s bounded to [1/2, 2] in (17). With 0.2 N of F/T noise the literal estimates
+    # never meet Remark 3 (benchmarks/roveda_noise.py).
+    force_filter_cutoff_hz: 10.0
+    peak_noise_sigmas: 4.0
+    force_ratio_max: 2.0
 task:
   force_target_n: 10.0
   force_axis: [-1.0, 0.0, 0.0]        # the measured force on the robot is along -x
@@ -72,7 +82,7 @@ task:
     saturation_fraction_max: 0.05     # joint torques at the URDF limits in > 5 % of the samples
 simulation:
   duration_s: 10.0
-  physics_dt_s: 0.00025
+  physics_dt_s: 0.001
   control_dt_s: 0.008
 outputs:
   plots: true

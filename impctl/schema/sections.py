@@ -139,11 +139,31 @@ parameter values are checked against the joint count in :func:`impctl.build.chec
 
 
 class Sensors(Section):
+    """Sensor noise (rad, rad/s, N), the wrench low-pass (Hz), and where the joint velocity comes
+    from: ``measured`` (true + noise) or ``differentiated`` (backward difference of the measured
+    position over the control period, low-passed at ``joint_velocity_cutoff_hz``; what a UR or
+    Franka reports; see :class:`impctl.sim.sensors.JointStateSensor`)."""
+
     joint_position_noise_rad: NonNegFloat = 0.0
     joint_velocity_noise_radps: NonNegFloat = 0.0
     force_noise_n: NonNegFloat = 0.0
     force_noise: choice(("gaussian", "uniform")) = "gaussian"  # type: ignore[valid-type]
     force_cutoff_hz: PositiveFloat | None = None
+    joint_velocity: choice(("measured", "differentiated")) = "measured"  # type: ignore[valid-type]
+    joint_velocity_cutoff_hz: PositiveFloat | None = None
+
+    @model_validator(mode="after")
+    def _velocity_source(self) -> Sensors:
+        if self.joint_velocity == "differentiated":
+            if self.joint_velocity_noise_radps > 0:
+                raise fail(
+                    "has no effect with joint_velocity: differentiated (the velocity noise comes from "
+                    "joint_position_noise_rad); set it to 0",
+                    subpath=("joint_velocity_noise_radps",),
+                )
+        elif self.joint_velocity_cutoff_hz is not None:
+            raise fail("applies only to joint_velocity: differentiated", subpath=("joint_velocity_cutoff_hz",))
+        return self
 
 
 def _torque_limits(value: Any) -> Any:
@@ -157,8 +177,66 @@ def _torque_limits(value: Any) -> Any:
     return limits
 
 
+def _per_joint_sign(value: Any, *, positive: bool, what: str) -> Any:
+    values = value if isinstance(value, tuple) else (value,)
+    bad = [v for v in values if not (v > 0 if positive else v >= 0)]
+    if bad:
+        raise fail(f"must be {'> 0' if positive else '>= 0'} (a physical {what}), got {list(values)}")
+    return value
+
+
+class Transmission(Section):
+    """Elastic transmission per joint (:mod:`impctl.actuators`): one number for every joint or one per
+    joint. K link side; rotor inertia and damping motor side, reflected through the gear ratio N."""
+
+    NULL_IS_EMPTY = False
+    stiffness_nm_per_rad: ScalarOrVector
+    rotor_inertia_kgm2: ScalarOrVector
+    rotor_damping_nms_per_rad: ScalarOrVector = 0.0
+    gear_ratio: ScalarOrVector = 1.0
+
+    @field_validator("stiffness_nm_per_rad", "rotor_inertia_kgm2", "gear_ratio")
+    @classmethod
+    def _positive(cls, value: Any, info: Any) -> Any:
+        return _per_joint_sign(value, positive=True, what=info.field_name)
+
+    @field_validator("rotor_damping_nms_per_rad")
+    @classmethod
+    def _nonneg(cls, value: Any, info: Any) -> Any:
+        return _per_joint_sign(value, positive=False, what=info.field_name)
+
+
+class Motor(Section):
+    """DC motor per joint (armature circuit L i̇ + R i + k_b θ̇ = u), motor-side k_t, k_e; the supply
+    (V) and drive (A) limits. Defaults: k_e = k_t (SI), 48 V, the stall current V/R."""
+
+    NULL_IS_EMPTY = False
+    inductance_h: ScalarOrVector
+    resistance_ohm: ScalarOrVector
+    torque_constant_nm_per_a: ScalarOrVector
+    back_emf_vs_per_rad: ScalarOrVector | None = None
+    voltage_limit_v: ScalarOrVector = 48.0
+    current_limit_a: ScalarOrVector | None = None
+
+    @field_validator("inductance_h", "torque_constant_nm_per_a", "voltage_limit_v", "current_limit_a")
+    @classmethod
+    def _positive(cls, value: Any, info: Any) -> Any:
+        return value if value is None else _per_joint_sign(value, positive=True, what=info.field_name)
+
+    @field_validator("resistance_ohm", "back_emf_vs_per_rad")
+    @classmethod
+    def _nonneg(cls, value: Any, info: Any) -> Any:
+        return value if value is None else _per_joint_sign(value, positive=False, what=info.field_name)
+
+
 class Plant(Section):
-    """The simulated truth: the robot perturbed, a payload, friction, torque limits, sensors."""
+    """The simulated truth: the robot perturbed, a payload, friction, torque limits, sensors, and
+    optionally elastic transmissions and DC motors (the flexible-joint plant, :mod:`impctl.sim.flexible`);
+    and the effects between controller and robot (:mod:`impctl.sim.actuators`): a command acts
+    ``actuation_delay_steps`` control periods after the measurement it came from, measurements
+    arrive ``sensing_delay_steps`` periods late, the applied torque follows the command through a
+    first-order lag of ``actuator_bandwidth_hz`` (null: ideal), and the URDF's joint damping acts
+    (``joint_damping: urdf``) or not (``none``)."""
 
     perturbation: Perturbation = Perturbation()
     payload: Payload | None = None
@@ -169,6 +247,18 @@ class Plant(Section):
         WithJsonSchema({"anyOf": [{"enum": ["urdf", "none"]}, {"type": "array", "items": {"type": "number"}}]}),
     ] = "urdf"
     sensors: Sensors = Sensors()
+    transmission: Transmission | None = None
+    motor: Motor | None = None
+
+    @model_validator(mode="after")
+    def _motor_needs_transmission(self) -> Plant:
+        if self.motor is not None and self.transmission is None:
+            raise fail("a motor needs a plant.transmission section (stiffness, rotor inertia)", subpath=("motor",))
+        return self
+    actuation_delay_steps: NonNegInt = 0
+    sensing_delay_steps: NonNegInt = 0
+    actuator_bandwidth_hz: PositiveFloat | None = None
+    joint_damping: choice(("urdf", "none")) = "urdf"  # type: ignore[valid-type]
 
 
 # --- environment -----------------------------------------------------------------------------------
@@ -437,8 +527,13 @@ class Rates(Section):
 
 
 class Simulation(Rates):
+    """A run scenario's rates, its length, and how the plant's joint friction and damping enter the
+    semi-implicit Euler velocity update: ``implicit`` (linearised, stable for stiff friction at a
+    1 ms step) or ``explicit`` (see :mod:`impctl.sim.plant`)."""
+
     NULL_IS_EMPTY = False
     duration_s: PositiveFloat
+    friction_integration: choice(("implicit", "explicit")) = "implicit"  # type: ignore[valid-type]
 
     @model_validator(mode="after")
     def _duration(self) -> Simulation:
