@@ -704,28 +704,35 @@ def _impedance_error_keys(trajectories: dict[str, Trajectory], summary: dict) ->
     return [k for k in keys if trial_of[k] in style.tags or trial_of[k] % 10 == 0]
 
 
+def _figure_makers(summary: dict, trajectories: dict[str, Trajectory]):
+    """(file name, zero-argument function building that Figure or None), in file order: a
+    figure is built only when asked for, so a writer can build, save and drop one at a time."""
+    _check_inputs(summary, trajectories)
+    yield "tracking.png", lambda: figure_tracking(trajectories, summary)
+    yield "force.png", lambda: figure_force(trajectories, summary)
+    yield "metrics_per_trial.png", lambda: figure_metrics_per_trial(summary)
+    for key in _impedance_error_keys(trajectories, summary):
+        traj = trajectories[key]
+        yield (f"impedance_error_{_safe_name(key)}.png",
+               lambda key=key, traj=traj: figure_impedance_error(key, traj))
+        yield (f"jung_hsia_tracking_{_safe_name(key)}.png",
+               lambda key=key, traj=traj: figure_jung_hsia_tracking(key, traj))
+        yield (f"jung_hsia_force_{_safe_name(key)}.png",
+               lambda key=key, traj=traj: figure_jung_hsia_force(key, traj, summary))
+        yield (f"huang_chien_{_safe_name(key)}.png",
+               lambda key=key, traj=traj: figure_huang_chien(key, traj))
+    yield "interaction_force_trials.png", lambda: figure_interaction_force_trials(trajectories, summary)
+    yield "learned_gains.png", lambda: figure_learned_gains(summary)
+    yield "stiffness_profile.png", lambda: figure_profile(trajectories, logged.STIFFNESS, "K", "N/m",
+                                                          "Variable stiffness profiles", summary)
+    yield "damping_profile.png", lambda: figure_profile(trajectories, logged.DAMPING, "D", "N·s/m",
+                                                        "Variable damping profiles", summary)
+    yield "gamma_eigenvalues.png", lambda: figure_gamma_eigenvalues(trajectories, summary)
+
+
 def figures(summary: dict, trajectories: dict[str, Trajectory]) -> dict:
     """File name -> matplotlib Figure, for every plot the data supports (nothing is written)."""
-    _check_inputs(summary, trajectories)
-    figs = {
-        "tracking.png": figure_tracking(trajectories, summary),
-        "force.png": figure_force(trajectories, summary),
-        "metrics_per_trial.png": figure_metrics_per_trial(summary),
-    }
-    for key in _impedance_error_keys(trajectories, summary):
-        figs[f"impedance_error_{_safe_name(key)}.png"] = figure_impedance_error(key, trajectories[key])
-        figs[f"jung_hsia_tracking_{_safe_name(key)}.png"] = figure_jung_hsia_tracking(key, trajectories[key])
-        figs[f"jung_hsia_force_{_safe_name(key)}.png"] = figure_jung_hsia_force(key, trajectories[key], summary)
-        figs[f"huang_chien_{_safe_name(key)}.png"] = figure_huang_chien(key, trajectories[key])
-    figs.update({
-        "interaction_force_trials.png": figure_interaction_force_trials(trajectories, summary),
-        "learned_gains.png": figure_learned_gains(summary),
-        "stiffness_profile.png": figure_profile(trajectories, logged.STIFFNESS, "K", "N/m",
-                                                "Variable stiffness profiles", summary),
-        "damping_profile.png": figure_profile(trajectories, logged.DAMPING, "D", "N·s/m",
-                                              "Variable damping profiles", summary),
-        "gamma_eigenvalues.png": figure_gamma_eigenvalues(trajectories, summary),
-    })
+    figs = {name: make() for name, make in _figure_makers(summary, trajectories)}
     return {name: fig for name, fig in figs.items() if fig is not None}
 
 
@@ -736,7 +743,15 @@ def write_plots(out_dir: Path, summary: dict, trajectories: dict[str, Trajectory
     trajectories: keyed like ``"trial_001"`` (the chosen trials of a learning run) or ``""``.
     Each file is written atomically. Raises :class:`ImpctlError` for inputs of the wrong type.
     """
-    figs = figures(summary, trajectories)
+    makers = list(_figure_makers(summary, trajectories))  # checks the inputs before any file
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    return [_save(fig, out_dir / name) for name, fig in figs.items()]
+    written = []
+    # one figure at a time: built, saved and dropped, so memory does not grow with the figures
+    for name, make in makers:
+        fig = make()
+        if fig is not None:
+            written.append(_save(fig, out_dir / name))
+            fig.clear()
+        del fig
+    return written
