@@ -81,6 +81,20 @@ def _cmd_run(args) -> int:
 
     previous = signal.signal(signal.SIGINT, on_sigint)
     progress = _Progress() if scenario.is_learning else None
+    writing = {"width": 0}
+
+    def on_output(message: str) -> None:
+        # one line, rewritten in place, while the outputs are written
+        if progress is not None:
+            progress.finish()
+        line = f"writing outputs: {message}"
+        if not getattr(sys.stderr, "isatty", lambda: False)():
+            sys.stderr.write(line + "\n")  # a log file: one plain line per output
+            sys.stderr.flush()
+            return
+        sys.stderr.write("\r" + line.ljust(writing["width"]))
+        sys.stderr.flush()
+        writing["width"] = max(writing["width"], len(line))
     try:
         result = run_scenario(
             scenario,
@@ -88,11 +102,14 @@ def _cmd_run(args) -> int:
             viewer=False if args.no_viewer else None,
             progress=progress,
             should_stop=lambda: interrupted["flag"],
+            output_progress=on_output,
         )
     finally:
         signal.signal(signal.SIGINT, previous)
         if progress is not None:
             progress.finish()
+        if writing["width"]:
+            sys.stderr.write("\n")
     summary = result.summary
     print(f"status: {summary['status']}" + (f" ({summary['status_reason']})" if summary.get("status_reason") else ""))
     metrics = summary["metrics"]

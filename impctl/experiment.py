@@ -147,9 +147,11 @@ def run_scenario(
     progress: Callable[[int, int, dict], None] | None = None,
     should_stop: Callable[[], bool] = lambda: False,
     experiment: Experiment | None = None,
+    output_progress: Callable[[str], None] | None = None,
 ) -> RunResult:
     """Build (unless ``experiment``, built from ``scenario``, is given) and run ``scenario``;
-    write results to ``out_dir`` when given."""
+    write results to ``out_dir`` when given. ``output_progress(message)`` is told which output
+    is being written (the outputs of a long learning run take seconds)."""
     exp = experiment if experiment is not None else build(scenario)
     outputs = scenario.outputs
     viewer = outputs.viewer if viewer is None else viewer
@@ -259,23 +261,30 @@ def run_scenario(
         extra = {"status_reason": lr.status_reason} if lr.status_reason else None
         result.summary = _summary(scenario, lr.status, metrics, lr.trials, extra)
     if out_dir is not None:
+        def tell(message: str) -> None:
+            if output_progress is not None:
+                output_progress(message)
+
         result.files.append(write_summary(out_dir, result.summary))
         if outputs.trajectory:
+            tell("trajectory.npz")
             path = out_dir / "trajectory.npz"
             single = result.trajectories.get("")
             save_trajectories(path, single if single is not None else result.trajectories)
             result.files.append(path)
         if plots:
-            result.files.extend(_plots(out_dir, result))
+            result.files.extend(_plots(out_dir, result, tell))
         if viewer:
+            tell("viewer.html")
             result.files.extend(_viewer(out_dir, exp, result))
     return result
 
 
-def _plots(out_dir: Path, result: RunResult) -> list[Path]:
+def _plots(out_dir: Path, result: RunResult, tell: Callable[[str], None]) -> list[Path]:
     from .viz.plots import write_plots  # matplotlib: imported only when plots are written
 
-    return list(write_plots(out_dir, result.summary, result.trajectories))
+    return list(write_plots(out_dir, result.summary, result.trajectories,
+                            progress=lambda i, n, name: tell(f"plot {i}/{n} {name}")))
 
 
 def _viewer(out_dir: Path, exp: Experiment, result: RunResult) -> list[Path]:

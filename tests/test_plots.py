@@ -132,6 +132,16 @@ def test_single_free_space_run_gives_tracking_only(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["tracking.png"]  # nothing temporary left
 
 
+def test_write_plots_reports_progress_before_each_figure(tmp_path):
+    traj = make_traj(1, force=False)
+    calls = []
+    paths = plots.write_plots(tmp_path, SUMMARY, {"": traj}, progress=lambda i, n, name: calls.append((i, n, name)))
+    assert calls and [c[0] for c in calls] == list(range(1, len(calls) + 1))
+    assert all(n == len(calls) for _, n, _ in calls)
+    # every file written was announced before it was built
+    assert {p.name for p in paths} <= {name for _, _, name in calls}
+
+
 def test_tracking_figure_shows_desired_and_actual(tmp_path):
     traj = make_traj(2)
     fig = plots.figure_tracking({"": traj})

@@ -736,19 +736,23 @@ def figures(summary: dict, trajectories: dict[str, Trajectory]) -> dict:
     return {name: fig for name, fig in figs.items() if fig is not None}
 
 
-def write_plots(out_dir: Path, summary: dict, trajectories: dict[str, Trajectory]) -> list[Path]:
+def write_plots(out_dir: Path, summary: dict, trajectories: dict[str, Trajectory],
+                progress=None) -> list[Path]:
     """Write every plot the data supports into ``out_dir``; returns the paths written.
 
     summary: the run's summary.json dict ({"status", "scenario", "metrics", "trials", ...});
     trajectories: keyed like ``"trial_001"`` (the chosen trials of a learning run) or ``""``.
     Each file is written atomically. Raises :class:`ImpctlError` for inputs of the wrong type.
+    progress: optional ``progress(i, n, name)`` called before figure ``i`` of ``n`` is built.
     """
     makers = list(_figure_makers(summary, trajectories))  # checks the inputs before any file
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     written = []
     # one figure at a time: built, saved and dropped, so memory does not grow with the figures
-    for name, make in makers:
+    for i, (name, make) in enumerate(makers, start=1):
+        if progress is not None:
+            progress(i, len(makers), name)
         fig = make()
         if fig is not None:
             written.append(_save(fig, out_dir / name))
