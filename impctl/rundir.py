@@ -158,7 +158,7 @@ class RunDirectory:
     def _remove_stale(self) -> None:
         doc = self._read_manifest()
         stale = self._previous_files()
-        complete = bool(doc) and doc.get("status") == "complete"
+        complete = doc is not None and doc.get("status") == "complete"
         if not complete and (doc is not None or (self.path / "summary.json").exists()):
             # a run that died mid-way, or a folder from an impctl without manifests: known names
             for entry in self.path.iterdir():

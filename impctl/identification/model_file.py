@@ -275,8 +275,10 @@ def load_identified_model(
     params = []
     for j, body in enumerate(bodies):
         if isinstance(body, dict) and any(k not in _BODY_KEYS for k in body):
-            bad = [str(k) for k in body if k not in _BODY_KEYS]
-            raise ModelError(f"{path}: bodies[{j}]: unknown key(s) {', '.join(bad)}; accepted: {', '.join(_BODY_KEYS)}")
+            unknown = [str(k) for k in body if k not in _BODY_KEYS]
+            raise ModelError(
+                f"{path}: bodies[{j}]: unknown key(s) {', '.join(unknown)}; accepted: {', '.join(_BODY_KEYS)}"
+            )
         p = body.get("parameters") if isinstance(body, dict) else None
         if not isinstance(p, list) or len(p) != 10:
             raise ModelError(
