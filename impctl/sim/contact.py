@@ -72,7 +72,37 @@ def _unit(normal, label="normal") -> np.ndarray:
     return n / norm
 
 
-class SpringDamperPlane(ContactModel):
+class _StaticPlane(ContactModel):
+    """A fixed unilateral plane through ``point_m`` with outward ``normal``; subclasses give the
+    normal-force law ``_normal_force(δ, δ̇)`` (N) for a penetration δ > 0 (m) and its rate δ̇ (m/s,
+    > 0 while pressing in). The force on the robot is f_n n, clipped at 0 (pushes, never pulls)."""
+
+    def _init_plane(self, stiffness: float, damping: float, point_m, normal) -> None:
+        self.stiffness_nominal = float(stiffness)
+        self.stiffness = float(stiffness)
+        self.damping = float(damping)
+        self.point = np.asarray(point_m, dtype=float).reshape(3)
+        self.normal = _unit(normal)
+        self._offset = float(self.point @ self.normal)
+
+    def reset(self, stiffness_scale: float = 1.0) -> None:
+        self.stiffness = self.stiffness_nominal * stiffness_scale
+
+    def _normal_force(self, penetration: float, rate: float) -> float:
+        raise NotImplementedError
+
+    def force(self, position_m, velocity_mps):
+        n = self.normal
+        penetration = self._offset - float(n.dot(position_m))
+        if penetration <= 0.0:
+            return _ZERO3
+        fn = self._normal_force(penetration, -float(n.dot(velocity_mps)))
+        if fn <= 0.0:
+            return _ZERO3
+        return n * fn
+
+
+class SpringDamperPlane(_StaticPlane):
     """Unilateral spring-damper plane (Kelvin–Voigt contact).
 
     f_n = K δ + D δ̇ for δ > 0, clipped at 0 so the surface pushes and never pulls;
@@ -84,28 +114,13 @@ class SpringDamperPlane(ContactModel):
             raise ImpctlError(f"contact stiffness must be > 0 N/m, got {stiffness_npm}")
         if damping_nspm < 0:
             raise ImpctlError(f"contact damping must be >= 0 N·s/m, got {damping_nspm}")
-        self.stiffness_nominal = float(stiffness_npm)
-        self.stiffness = float(stiffness_npm)
-        self.damping = float(damping_nspm)
-        self.point = np.asarray(point_m, dtype=float).reshape(3)
-        self.normal = _unit(normal)
-        self._offset = float(self.point @ self.normal)
+        self._init_plane(stiffness_npm, damping_nspm, point_m, normal)
 
-    def reset(self, stiffness_scale: float = 1.0) -> None:
-        self.stiffness = self.stiffness_nominal * stiffness_scale
-
-    def force(self, position_m, velocity_mps):
-        n = self.normal
-        penetration = self._offset - float(n.dot(position_m))
-        if penetration <= 0.0:
-            return _ZERO3
-        fn = self.stiffness * penetration - self.damping * float(n.dot(velocity_mps))
-        if fn <= 0.0:
-            return _ZERO3
-        return n * fn
+    def _normal_force(self, penetration: float, rate: float) -> float:
+        return self.stiffness * penetration + self.damping * rate
 
 
-class HuntCrossleyPlane(ContactModel):
+class HuntCrossleyPlane(_StaticPlane):
     """Unilateral plane with Hunt–Crossley contact: no force jump at impact.
 
         f_n = k δⁿ (1 + λ δ̇)  for δ > 0, clipped at 0;  force on the robot = f_n n
@@ -124,27 +139,11 @@ class HuntCrossleyPlane(ContactModel):
             raise ImpctlError(f"Hunt–Crossley damping λ must be >= 0 s/m, got {damping_spm}")
         if not exponent >= 1:
             raise ImpctlError(f"Hunt–Crossley exponent must be >= 1, got {exponent}")
-        self.stiffness_nominal = float(stiffness)
-        self.stiffness = float(stiffness)
-        self.damping = float(damping_spm)
+        self._init_plane(stiffness, damping_spm, point_m, normal)
         self.exponent = float(exponent)
-        self.point = np.asarray(point_m, dtype=float).reshape(3)
-        self.normal = _unit(normal)
-        self._offset = float(self.point @ self.normal)
 
-    def reset(self, stiffness_scale: float = 1.0) -> None:
-        self.stiffness = self.stiffness_nominal * stiffness_scale
-
-    def force(self, position_m, velocity_mps):
-        n = self.normal
-        penetration = self._offset - float(n.dot(position_m))
-        if penetration <= 0.0:
-            return _ZERO3
-        rate = -float(n.dot(velocity_mps))                     # δ̇ > 0 while pressing in
-        fn = self.stiffness * penetration**self.exponent * (1.0 + self.damping * rate)
-        if fn <= 0.0:
-            return _ZERO3
-        return n * fn
+    def _normal_force(self, penetration: float, rate: float) -> float:
+        return self.stiffness * penetration**self.exponent * (1.0 + self.damping * rate)
 
 
 class MassSpringDamperPlane(ContactModel):
