@@ -1,4 +1,4 @@
-"""``impctl`` command line: run | validate | schema | list | view | identify.
+"""``impctl`` command line: run | validate | schema | list | view | plot | identify | sweep | atlas.
 
 Exit codes: 0 the run's status is ``ok`` (or ``stopped`` by a signal); 1 it ran and did not succeed
 (``degraded``, ``not_converged``, ``diverged``, ``failed``; see :mod:`impctl.outcome`); 2 it
@@ -232,6 +232,21 @@ def _cmd_view(args) -> int:
             close_live_viewers()
 
 
+def _cmd_plot(args) -> int:
+    from .outputs import plot_results
+
+    def progress(i: int, n: int, name: str) -> None:
+        sys.stderr.write(f"plot {i}/{n} {name}\n")
+        sys.stderr.flush()
+
+    written = plot_results(Path(args.dir), trials=args.trials, progress=progress)
+    for path in written:
+        print(f"wrote {path}")
+    if not written:
+        print(f"no figures: the data in {args.dir} supports none of the figures asked for")
+    return EXIT_OK
+
+
 def _cmd_identify(args) -> int:
     try:
         from .identification import identify_from_source
@@ -376,6 +391,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("dir", help="results directory written by impctl run (holds summary.json and trajectory.npz)")
     p.add_argument("--no-browser", action="store_true", help="print the URL but do not open a web browser")
     p.set_defaults(func=_cmd_view)
+    p = sub.add_parser("plot", help="write a results directory's figures again, or other trials' figures",
+                       description="Write figures of a results directory (summary.json and trajectory.npz, "
+                       "written by impctl run). Without --trials: every figure the run writes by default "
+                       "(overview figures and the per-trial figures of the first, best and last trials). "
+                       "With --trials: only the per-trial figures of those trials. The folder is locked "
+                       "while plotting and the files are added to its manifest.")
+    p.add_argument("dir", help="results directory written by impctl run (holds summary.json and trajectory.npz)")
+    p.add_argument("--trials", metavar="LIST",
+                   help="per-trial figures of these kept trials only: trial numbers and first, best, last, "
+                   "comma-separated (e.g. 1,5,last), or all")
+    p.set_defaults(func=_cmd_plot)
     p = sub.add_parser("identify", help="identify dynamics from a scenario or a robot log",
                        description="Identify a robot's dynamic parameters from an identification "
                        "scenario (simulated data) or a recorded CSV/NPZ log; writes the model file, "

@@ -101,10 +101,11 @@ def _env_scale(exp: Experiment, trial_rng: np.random.Generator) -> float:
     return float(trial_rng.uniform(lo, hi)) if hi > lo else float(lo)
 
 
-def _summary(scenario: Scenario, status: str, metrics: dict, trials: list, extra: dict | None = None) -> dict:
+def _summary(scenario: Scenario, status: str, metrics: dict, trials: list, extra: dict | None = None,
+             resolved: dict | None = None) -> dict:
     out = {
         "status": status,
-        "scenario": scenario.to_dict(),
+        "scenario": scenario.to_dict() if resolved is None else resolved,
         "metrics": metrics,
         "trials": trials,
         "impctl_version": __version__,
@@ -131,10 +132,14 @@ def _finite_or_null(obj):
     return obj
 
 
-def write_summary(out_dir: Path, summary: dict) -> Path:
+def write_summary(out_dir: Path, summary: dict, *, checkpoint: bool = False) -> Path:
+    """summary.json, atomically. ``checkpoint``: the "running" summary a learning run rewrites
+    after every trial (compact JSON and no fsync: it is replaced by the final, durable one)."""
     path = Path(out_dir) / "summary.json"
+    indent = None if checkpoint else 2
     atomic_write_text(
-        path, json.dumps(_finite_or_null(summary), indent=2, default=_json_default, allow_nan=False) + "\n"
+        path, json.dumps(_finite_or_null(summary), indent=indent, default=_json_default, allow_nan=False) + "\n",
+        durable=not checkpoint,
     )
     return path
 
@@ -228,6 +233,7 @@ def _run_scenario(scenario, out_dir, viewer, plots, progress, should_stop, exper
         assert scenario.learner is not None
         keep_all = scenario.learner.keep_trials == "all"
         finished: list = []
+        resolved = scenario.to_dict()  # once, not after every trial
 
         def on_trial(record):
             # summary.json after every trial: a crash or Ctrl-C keeps what finished
@@ -235,7 +241,8 @@ def _run_scenario(scenario, out_dir, viewer, plots, progress, should_stop, exper
             if progress:
                 progress(record["k"], stop.max_trials, record)
             if out_dir is not None:
-                write_summary(out_dir, _summary(scenario, "running", {}, finished))
+                write_summary(out_dir, _summary(scenario, "running", {}, finished, resolved=resolved),
+                              checkpoint=True)
 
         lr = run_trials(
             run_trial,

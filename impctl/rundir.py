@@ -15,6 +15,10 @@
   DIR/training_data.npz --out DIR`` would overwrite its own input).
 
 The manifest says ``"status": "running"`` while the run writes and lists the files at the end.
+
+``adding=True`` (``impctl plot DIR``) takes the same lock to add files to a finished run's
+folder: nothing is removed, and the manifest keeps the run's files and status with the new
+files added.
 """
 
 from __future__ import annotations
@@ -54,15 +58,19 @@ class RunDirectory:
         path: the results folder (created with its parents).
         outputs: glob patterns of the files this run writes (:data:`RUN_OUTPUTS`, ...).
         inputs: files the run reads; refused when they would be overwritten or removed.
+        adding: add files to the run already in the folder (nothing removed; its manifest's
+            files and status kept).
     """
 
-    def __init__(self, path: str | Path, *, outputs=RUN_OUTPUTS, inputs=()):
+    def __init__(self, path: str | Path, *, outputs=RUN_OUTPUTS, inputs=(), adding: bool = False):
         self.path = Path(path)
         self.outputs = tuple(outputs)
         self.inputs = [Path(p) for p in inputs if p]
+        self.adding = adding
         self.run_id = f"{os.getpid()}-{time.time_ns():x}"
         self._fd: int | None = None
         self.written: set[str] = set()
+        self._kept_status: str | None = None
 
     # -- context manager ---------------------------------------------------------------------------
     def __enter__(self) -> RunDirectory:
@@ -93,8 +101,11 @@ class RunDirectory:
         os.write(fd, f"{os.getpid()}\n".encode())
         self._fd = fd
         try:
-            self._remove_stale()
-            self._write_manifest("running")
+            if self.adding:
+                self._adopt_previous()
+            else:
+                self._remove_stale()
+                self._write_manifest("running")
         except BaseException:
             self._unlock()
             raise
@@ -104,7 +115,11 @@ class RunDirectory:
         if self._fd is None:
             return
         try:
-            self._write_manifest("complete" if completed else "incomplete")
+            if self._kept_status is not None:
+                # adding files failed mid-way: "incomplete" makes the next run clean by output names
+                self._write_manifest(self._kept_status if completed else "incomplete")
+            else:
+                self._write_manifest("complete" if completed else "incomplete")
         finally:
             self._unlock()
 
@@ -154,6 +169,20 @@ class RunDirectory:
             return set()
         # plain names only: a manifest never makes impctl remove anything outside the folder
         return {f for f in files if isinstance(f, str) and f and "/" not in f and f not in (".", "..")}
+
+    def _adopt_previous(self) -> None:
+        """``adding``: the files and status of the run in the folder are kept in the manifest (a
+        folder from an impctl without manifests: its files with output names)."""
+        doc = self._read_manifest()
+        if doc is not None:
+            self.written |= self._previous_files()
+            if isinstance(doc.get("run_id"), str):
+                self.run_id = doc["run_id"]  # still that run's folder
+            status = doc.get("status")
+            self._kept_status = status if isinstance(status, str) else "incomplete"
+        else:
+            self.written |= {e.name for e in self.path.iterdir() if e.is_file() and self._is_output(e.name)}
+            self._kept_status = "complete"
 
     def _remove_stale(self) -> None:
         doc = self._read_manifest()

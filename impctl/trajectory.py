@@ -14,6 +14,7 @@ import io
 import json
 import os
 import tempfile
+import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -111,8 +112,12 @@ def _json_default(obj):
     raise TypeError(f"cannot serialise {type(obj).__name__}")
 
 
-def atomic_write_bytes(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` atomically (temporary file in the same folder, then rename)."""
+def atomic_write_bytes(path: Path, data: bytes, *, durable: bool = True) -> None:
+    """Write ``data`` to ``path`` atomically (temporary file in the same folder, then rename).
+
+    ``durable`` False skips the fsync: the file is still replaced whole (a crashed process never
+    leaves a partial file), but a power loss may lose it; for checkpoints rewritten often, such as
+    a learning run's summary.json after every trial."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
@@ -121,7 +126,8 @@ def atomic_write_bytes(path: Path, data: bytes) -> None:
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
             fh.flush()
-            os.fsync(fh.fileno())
+            if durable:
+                os.fsync(fh.fileno())
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
@@ -135,8 +141,8 @@ def _umask() -> int:
     return mask
 
 
-def atomic_write_text(path: Path, text: str) -> None:
-    atomic_write_bytes(path, text.encode("utf-8"))
+def atomic_write_text(path: Path, text: str, *, durable: bool = True) -> None:
+    atomic_write_bytes(path, text.encode("utf-8"), durable=durable)
 
 
 def save_trajectories(path: Path, trajectories: dict[str, Trajectory] | Trajectory) -> None:
@@ -148,9 +154,19 @@ def save_trajectories(path: Path, trajectories: dict[str, Trajectory] | Trajecto
         for name, traj in trajectories.items():
             arrays.update(traj.to_arrays(prefix=f"{name}/"))
         arrays["trials"] = np.array(list(trajectories))
+    atomic_write_bytes(path, _npz_bytes(arrays))
+
+
+def _npz_bytes(arrays: dict[str, np.ndarray]) -> bytes:
+    """The bytes of an .npz file (what ``np.savez_compressed`` writes, read by ``np.load``), at
+    zlib level 1: on a 100-trial Li & Ge run (40.6 MB of arrays) 0.45 s instead of numpy's
+    default level's 0.91 s, for 17.9 MB instead of 17.6 MB (benchmarks/bench_outputs.py)."""
     buf = io.BytesIO()
-    np.savez_compressed(buf, **arrays)  # type: ignore[arg-type]  # numpy's stub types **kwds as allow_pickle
-    atomic_write_bytes(path, buf.getvalue())
+    with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED, compresslevel=1) as zf:
+        for name, value in arrays.items():
+            with zf.open(f"{name}.npy", "w", force_zip64=True) as fh:
+                np.lib.format.write_array(fh, np.asanyarray(value), allow_pickle=False)
+    return buf.getvalue()
 
 
 def load_trajectories(path: Path) -> dict[str, Trajectory]:

@@ -7,15 +7,14 @@ Reads ``DIR/summary.json`` (the resolved scenario: robot, environment) and
 
 from __future__ import annotations
 
-import json
 import webbrowser
 from pathlib import Path
 
 import numpy as np
 
-from .exceptions import ImpctlError
 from .model import RobotModel, load_robot
-from .trajectory import Trajectory, load_trajectories
+from .outputs import load_results, shown_trial_keys
+from .trajectory import Trajectory
 from .units import with_unit
 
 
@@ -76,27 +75,7 @@ def viewer_trials(summary: dict, trajectories: dict[str, Trajectory]) -> dict[st
     A run that keeps every trial (``learner.keep_trials: all``, e.g. for the papers' Figs. 2-4)
     still shows only these three in the browser, so the page stays small and quick to load.
     """
-    trials = summary.get("trials") or []
-    if not trials:
-        return dict(trajectories)
-    wanted = {trials[0]["k"], trials[-1]["k"], summary.get("metrics", {}).get("best_trial")}
-    chosen = {key: traj for key, traj in trajectories.items()
-              if key.startswith("trial_") and int(key.split("_")[1]) in wanted}
-    return chosen or dict(trajectories)
-
-
-def load_results(results_dir: Path) -> tuple[dict, dict[str, Trajectory]]:
-    results_dir = Path(results_dir)
-    summary_path, traj_path = results_dir / "summary.json", results_dir / "trajectory.npz"
-    for path in (summary_path, traj_path):
-        if not path.is_file():
-            raise ImpctlError(f"{results_dir} is not a results directory: {path.name} is missing "
-                              "(write one with: impctl run SCENARIO --out DIR)")
-    try:
-        summary = json.loads(summary_path.read_text())
-    except json.JSONDecodeError as exc:
-        raise ImpctlError(f"{summary_path}: not valid JSON ({exc})") from None
-    return summary, load_trajectories(traj_path)
+    return {key: trajectories[key] for key in shown_trial_keys(summary, trajectories)}
 
 
 def view_results(results_dir: Path, *, open_browser: bool = True, host: str = "127.0.0.1") -> str:

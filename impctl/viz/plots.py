@@ -10,10 +10,15 @@ Generic, for any run:
   (learning runs).
 
 In the layout of the papers, when the data is present:
-- ``impedance_error_<trial>.png``: impedance error and positions at the first, best and last
-  trials and every 10th kept one (Li & Ge, Figs. 2–9 show k = 1, 10, 30: top row w per axis,
-  bottom row actual and desired positions); needs the logged role ``impedance_error`` (and uses
-  ``task_position_error``). Logged quantities are found by their role (:mod:`impctl.logged`).
+- ``impedance_error_<trial>.png``: impedance error and positions at one trial (Li & Ge,
+  Figs. 2–9, which show k = 1, 10, 30: top row w per axis, bottom row actual and desired
+  positions); needs the logged role ``impedance_error`` (and uses ``task_position_error``).
+  Logged quantities are found by their role (:mod:`impctl.logged`).
+
+Per-trial figures (``impedance_error_``, ``jung_hsia_tracking_``, ``jung_hsia_force_``,
+``huang_chien_``) are written for the trials the viewer shows: the first, best and last of a
+learning run. Any other kept trial's are written on demand: ``impctl plot DIR --trials 10``
+(:mod:`impctl.outputs`).
 - ``interaction_force_trials.png``: interaction force through trials (Roveda et al., Fig. 6).
 - ``learned_gains.png``: learned force-tracking gain G_p and damping ratio ξ through trials
   (Roveda et al., Fig. 5); needs per-trial metrics ``Gp`` and ``xi``.
@@ -694,24 +699,26 @@ def _safe_name(key: str) -> str:
     return "".join(c if (c.isalnum() or c in "_-") else "_" for c in (key or "run"))
 
 
-def _impedance_error_keys(trajectories: dict[str, Trajectory], summary: dict) -> list[str]:
-    """The trials with a Li & Ge panel: first, best, last and every 10th kept one (k = 1, 10, 30 …)."""
-    trial_of = {k: n for k in trajectories if (n := _trial_k(k)) is not None}
-    keys = list(trial_of)
-    if not keys:
-        return list(trajectories)
-    style = TrialStyle(keys, summary)
-    return [k for k in keys if trial_of[k] in style.tags or trial_of[k] % 10 == 0]
-
-
-def _figure_makers(summary: dict, trajectories: dict[str, Trajectory]):
+def _figure_makers(summary: dict, trajectories: dict[str, Trajectory], trials=None, overview: bool = True):
     """(file name, zero-argument function building that Figure or None), in file order: a
-    figure is built only when asked for, so a writer can build, save and drop one at a time."""
+    figure is built only when asked for, so a writer can build, save and drop one at a time.
+
+    ``trials``: the keys that get per-trial figures (default: the trials the viewer shows, the
+    first, best and last; :func:`impctl.outputs.shown_trial_keys`). ``overview`` False: only
+    the per-trial figures (``impctl plot DIR --trials ...``).
+    """
+    from ..outputs import shown_trial_keys
+
     _check_inputs(summary, trajectories)
-    yield "tracking.png", lambda: figure_tracking(trajectories, summary)
-    yield "force.png", lambda: figure_force(trajectories, summary)
-    yield "metrics_per_trial.png", lambda: figure_metrics_per_trial(summary)
-    for key in _impedance_error_keys(trajectories, summary):
+    keys = shown_trial_keys(summary, trajectories) if trials is None else list(trials)
+    unknown = [k for k in keys if k not in trajectories]
+    if unknown:
+        raise ImpctlError(f"plots: trials {unknown} are not among the trajectories ({list(trajectories)})")
+    if overview:
+        yield "tracking.png", lambda: figure_tracking(trajectories, summary)
+        yield "force.png", lambda: figure_force(trajectories, summary)
+        yield "metrics_per_trial.png", lambda: figure_metrics_per_trial(summary)
+    for key in keys:
         traj = trajectories[key]
         yield (f"impedance_error_{_safe_name(key)}.png",
                lambda key=key, traj=traj: figure_impedance_error(key, traj))
@@ -721,6 +728,8 @@ def _figure_makers(summary: dict, trajectories: dict[str, Trajectory]):
                lambda key=key, traj=traj: figure_jung_hsia_force(key, traj, summary))
         yield (f"huang_chien_{_safe_name(key)}.png",
                lambda key=key, traj=traj: figure_huang_chien(key, traj))
+    if not overview:
+        return
     yield "interaction_force_trials.png", lambda: figure_interaction_force_trials(trajectories, summary)
     yield "learned_gains.png", lambda: figure_learned_gains(summary)
     yield "stiffness_profile.png", lambda: figure_profile(trajectories, logged.STIFFNESS, "K", "N/m",
@@ -730,22 +739,26 @@ def _figure_makers(summary: dict, trajectories: dict[str, Trajectory]):
     yield "gamma_eigenvalues.png", lambda: figure_gamma_eigenvalues(trajectories, summary)
 
 
-def figures(summary: dict, trajectories: dict[str, Trajectory]) -> dict:
-    """File name -> matplotlib Figure, for every plot the data supports (nothing is written)."""
-    figs = {name: make() for name, make in _figure_makers(summary, trajectories)}
+def figures(summary: dict, trajectories: dict[str, Trajectory], trials=None, overview: bool = True) -> dict:
+    """File name -> matplotlib Figure, for every plot the data supports (nothing is written);
+    ``trials`` and ``overview`` as for :func:`write_plots`."""
+    figs = {name: make() for name, make in _figure_makers(summary, trajectories, trials, overview)}
     return {name: fig for name, fig in figs.items() if fig is not None}
 
 
 def write_plots(out_dir: Path, summary: dict, trajectories: dict[str, Trajectory],
-                progress=None) -> list[Path]:
+                progress=None, trials=None, overview: bool = True) -> list[Path]:
     """Write every plot the data supports into ``out_dir``; returns the paths written.
 
     summary: the run's summary.json dict ({"status", "scenario", "metrics", "trials", ...});
     trajectories: keyed like ``"trial_001"`` (the chosen trials of a learning run) or ``""``.
     Each file is written atomically. Raises :class:`ImpctlError` for inputs of the wrong type.
     progress: optional ``progress(i, n, name)`` called before figure ``i`` of ``n`` is built.
+    trials: the keys that get per-trial figures (Li & Ge's impedance error, Jung & Hsia, Huang &
+    Chien); default the trials the viewer shows (first, best, last). The others are written on
+    demand (``impctl plot DIR --trials``). overview: False writes only those per-trial figures.
     """
-    makers = list(_figure_makers(summary, trajectories))  # checks the inputs before any file
+    makers = list(_figure_makers(summary, trajectories, trials, overview))  # checks the inputs before any file
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     written = []

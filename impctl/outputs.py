@@ -1,0 +1,160 @@
+"""What a run writes and when: the trials that get per-trial figures, and ``impctl plot``.
+
+A run writes by default what a user looks at: the overview figures (every kept trial overlaid,
+the per-trial metrics) and the per-trial figures of the trials the viewer shows (the first,
+best and last of a learning run). The per-trial figures of any other kept trial are written on
+demand from the results folder (:func:`plot_results`, ``impctl plot DIR --trials 1,5,last``).
+
+This module imports neither matplotlib nor pinocchio at import time (``impctl plot`` needs no
+robot model).
+"""
+
+from __future__ import annotations
+
+import json
+import zipfile
+from collections.abc import Callable, Iterable
+from pathlib import Path
+
+from .exceptions import ImpctlError
+from .trajectory import Trajectory, load_trajectories
+
+TRIAL_WORDS = ("first", "best", "last")
+"""Names accepted in a trial selection besides trial numbers and ``all``."""
+
+
+def _trial_k(key: str) -> int | None:
+    if key.startswith("trial_") and key[6:].isdigit():
+        return int(key[6:])
+    return None
+
+
+def _named_trials(summary: dict) -> dict[str, int | None]:
+    """``{"first": k, "best": k, "last": k}`` of a learning run's summary (None when unknown)."""
+    records = [r for r in (summary.get("trials") or []) if isinstance(r, dict) and isinstance(r.get("k"), int)]
+    best = (summary.get("metrics") or {}).get("best_trial")
+    return {
+        "first": records[0]["k"] if records else None,
+        "best": best if isinstance(best, int) and not isinstance(best, bool) else None,
+        "last": records[-1]["k"] if records else None,
+    }
+
+
+def shown_trial_keys(summary: dict, keys: Iterable[str]) -> list[str]:
+    """The keys (of ``keys``, e.g. ``"trial_007"``) of the trials the viewer shows and the run
+    draws per-trial figures for: the first, best and last of a learning run; every key of a
+    single run (``""``). Falls back to every key when none of the three was kept."""
+    keys = list(keys)
+    if not summary.get("trials"):
+        return keys
+    wanted = {k for k in _named_trials(summary).values() if k is not None}
+    chosen = [key for key in keys if _trial_k(key) in wanted]
+    return chosen or keys
+
+
+def select_trials(summary: dict, keys: Iterable[str], spec: str) -> list[str]:
+    """The trajectory keys named by ``spec`` (``impctl plot --trials``), in trial order.
+
+    ``spec``: comma-separated trial numbers and the words ``first``, ``best``, ``last``
+    (e.g. ``1,5,last``), or ``all`` (every kept trial). Raises :class:`ImpctlError` naming the
+    bad entry and what is accepted, or the trials that were not kept.
+    """
+    keys = list(keys)
+    accepted = "trial numbers (1, 2, ...), first, best, last, or all, comma-separated (e.g. 1,5,last)"
+    if not isinstance(spec, str) or not spec.strip():
+        raise ImpctlError(f"--trials: empty selection; accepted: {accepted}")
+    tokens = [t.strip().lower() for t in spec.split(",")]
+    if any(not t for t in tokens):
+        raise ImpctlError(f"--trials {spec!r}: an empty entry between commas; accepted: {accepted}")
+    by_k = {k: key for key in keys if (k := _trial_k(key)) is not None}
+    if not summary.get("trials") or not by_k:  # a single run: one trajectory, no trials
+        if tokens == ["all"]:
+            return keys
+        raise ImpctlError(f"--trials {spec!r}: this results folder holds a single run (no trials); "
+                          "omit --trials or use --trials all")
+    if "all" in tokens:
+        if len(tokens) > 1:
+            raise ImpctlError(f"--trials {spec!r}: 'all' cannot be combined with other entries")
+        return [by_k[k] for k in sorted(by_k)]
+    named = _named_trials(summary)
+    run_ks = [r["k"] for r in summary["trials"] if isinstance(r, dict) and isinstance(r.get("k"), int)]
+    wanted: list[int] = []
+    for tok in tokens:
+        if tok in TRIAL_WORDS:
+            k = named[tok]
+            if k is None:
+                raise ImpctlError(f"--trials {spec!r}: the run has no {tok} trial (no trial was ok)"
+                                  if tok == "best" else f"--trials {spec!r}: the run has no {tok} trial")
+        elif tok.isdigit() and int(tok) >= 1:
+            k = int(tok)
+        else:
+            raise ImpctlError(f"--trials {spec!r}: {tok!r} is not a trial; accepted: {accepted}")
+        if k not in wanted:
+            wanted.append(k)
+    not_run = [k for k in wanted if k not in run_ks]
+    if not_run:
+        span = f"trials {min(run_ks)}-{max(run_ks)}" if run_ks else "no trials"
+        raise ImpctlError(f"--trials {spec!r}: trial {', '.join(map(str, not_run))} was not run "
+                          f"(the run has {span})")
+    missing = [k for k in wanted if k not in by_k]
+    if missing:
+        raise ImpctlError(
+            f"--trials {spec!r}: trial {', '.join(map(str, missing))} was not kept in trajectory.npz "
+            f"(kept: {', '.join(map(str, sorted(by_k)))}); run with --set learner.keep_trials=all to keep every trial")
+    return [by_k[k] for k in sorted(wanted)]
+
+
+def load_results(results_dir: Path) -> tuple[dict, dict[str, Trajectory]]:
+    """``(summary, trajectories)`` of a results folder written by ``impctl run``.
+
+    Raises :class:`ImpctlError` when it is not one (no folder, no summary.json or
+    trajectory.npz, invalid JSON).
+    """
+    results_dir = Path(results_dir)
+    if not results_dir.is_dir():
+        raise ImpctlError(f"{results_dir} is not a results directory: no such folder "
+                          "(write one with: impctl run SCENARIO --out DIR)")
+    summary_path, traj_path = results_dir / "summary.json", results_dir / "trajectory.npz"
+    for path in (summary_path, traj_path):
+        if not path.is_file():
+            raise ImpctlError(f"{results_dir} is not a results directory: {path.name} is missing "
+                              "(write one with: impctl run SCENARIO --out DIR)")
+    try:
+        summary = json.loads(summary_path.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise ImpctlError(f"{summary_path}: not valid JSON ({exc})") from None
+    if not isinstance(summary, dict) or "scenario" not in summary:
+        raise ImpctlError(f"{summary_path}: not the summary of an impctl run (no 'scenario' key)")
+    try:
+        trajectories = load_trajectories(traj_path)
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:
+        raise ImpctlError(f"{traj_path}: not a trajectory file written by impctl run ({exc})") from None
+    return summary, trajectories
+
+
+def plot_results(results_dir: Path, trials: str | None = None,
+                 progress: Callable[[int, int, str], None] | None = None) -> list[Path]:
+    """Write figures of a results folder (``impctl plot``); returns the paths written.
+
+    ``trials`` None: every figure the run writes by default (overview figures and the per-trial
+    figures of the first, best and last trials). Otherwise a selection as in
+    :func:`select_trials` (``"1,5,last"``, ``"all"``): only the per-trial figures of those trials.
+    The folder is locked against a concurrent run and the files are added to its manifest
+    (:class:`impctl.rundir.RunDirectory`, ``adding=True``); nothing else in it is touched.
+    """
+    from .rundir import RUN_OUTPUTS, RunDirectory
+
+    results_dir = Path(results_dir)
+    load_results(results_dir)  # refuse a non-results folder before taking its lock
+    with RunDirectory(results_dir, outputs=RUN_OUTPUTS, adding=True) as rundir:
+        summary, trajectories = load_results(results_dir)  # again under the lock: a finished run
+        from .viz.plots import write_plots
+
+        if trials is None:
+            written = write_plots(results_dir, summary, trajectories, progress=progress)
+        else:
+            keys = select_trials(summary, trajectories, trials)
+            written = write_plots(results_dir, summary, trajectories, progress=progress,
+                                  trials=keys, overview=False)
+        rundir.record(*written)
+    return written

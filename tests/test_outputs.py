@@ -1,0 +1,132 @@
+"""What a run writes by default, and ``impctl plot DIR [--trials ...]`` (issue #17)."""
+
+from __future__ import annotations
+
+import json
+import shutil
+
+import pytest
+
+from impctl.cli import main
+from impctl.exceptions import ImpctlError
+from impctl.outputs import select_trials, shown_trial_keys
+from impctl.rundir import MANIFEST_NAME, RunDirectory
+
+TRIALS = 12  # > 10: the old rule also drew every 10th trial (k = 10 here is neither first, best nor last)
+
+
+@pytest.fixture(scope="module")
+def learning_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("li_ge_free")
+    rc = main(["run", "li_ge_free", "--out", str(out), "--no-viewer", "--set", f"learner.trials={TRIALS}",
+               "--set", "simulation.duration_s=0.3", "--set", "reference.duration=0.3"])
+    assert rc in (0, 1)
+    summary = json.loads((out / "summary.json").read_text())
+    return out, summary
+
+
+def _per_trial_pngs(out):
+    return sorted(p.name for p in out.glob("impedance_error_*.png"))
+
+
+def test_default_run_writes_per_trial_figures_only_for_first_best_last(learning_run):
+    out, summary = learning_run
+    assert summary["metrics"]["trials_run"] == TRIALS
+    first, last = summary["trials"][0]["k"], summary["trials"][-1]["k"]
+    best = summary["metrics"]["best_trial"]
+    shown = {first, last} | ({best} if best is not None else set())
+    assert _per_trial_pngs(out) == sorted(f"impedance_error_trial_{k:03d}.png" for k in shown)
+    # the overview figures are there, and every trial is kept in trajectory.npz (keep_trials: all)
+    assert (out / "tracking.png").is_file() and (out / "metrics_per_trial.png").is_file()
+    manifest = json.loads((out / MANIFEST_NAME).read_text())
+    assert set(manifest["files"]) == {p.name for p in out.iterdir() if not p.name.startswith(".")}
+
+
+def test_plot_writes_the_asked_trials_figures_and_records_them(learning_run, capsys, tmp_path):
+    out = tmp_path / "run"
+    shutil.copytree(learning_run[0], out)
+    before = {p.name: p.stat().st_mtime_ns for p in out.iterdir() if not p.name.startswith(".")}
+    assert "impedance_error_trial_003.png" not in before
+    assert main(["plot", str(out), "--trials", "3"]) == 0
+    assert "impedance_error_trial_003.png" in capsys.readouterr().out
+    after = {p.name: p.stat().st_mtime_ns for p in out.iterdir() if not p.name.startswith(".")}
+    assert set(after) == set(before) | {"impedance_error_trial_003.png"}
+    assert all(after[name] == mtime for name, mtime in before.items())  # nothing else rewritten
+    manifest = json.loads((out / MANIFEST_NAME).read_text())
+    assert manifest["status"] == "complete"
+    assert set(manifest["files"]) == set(after)
+    # a second run into the folder removes what plot added (it is in the manifest)
+    with RunDirectory(out):
+        pass
+    assert not (out / "impedance_error_trial_003.png").exists()
+    assert not (out / "summary.json").exists()
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--trials", "x"], "'x' is not a trial"),
+    (["--trials", "0"], "'0' is not a trial"),
+    (["--trials", "3,,4"], "empty entry"),
+    (["--trials", "all,3"], "cannot be combined"),
+    (["--trials", "99"], "trial 99 was not run (the run has trials 1-12)"),
+])
+def test_plot_bad_trials_exit_2(learning_run, argv, message, capsys):
+    out, _ = learning_run
+    assert main(["plot", str(out), *argv]) == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err
+
+
+def test_plot_refuses_a_folder_that_is_not_a_run(tmp_path, capsys):
+    (tmp_path / "notes.txt").write_text("x")
+    assert main(["plot", str(tmp_path)]) == 2
+    assert "is not a results directory: summary.json is missing" in capsys.readouterr().err
+    assert main(["plot", str(tmp_path / "nope")]) == 2
+    assert "no such folder" in capsys.readouterr().err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["notes.txt"]  # no lock, no manifest left
+
+
+def test_plot_refuses_a_folder_in_use_or_a_damaged_run(learning_run, capsys, tmp_path):
+    out = tmp_path / "run"
+    shutil.copytree(learning_run[0], out)
+    with RunDirectory(out, adding=True):  # another run's lock (flock: per open file description)
+        assert main(["plot", str(out)]) == 2
+    assert "in use by another impctl run" in capsys.readouterr().err
+    (out / "trajectory.npz").write_bytes(b"")
+    assert main(["plot", str(out)]) == 2
+    assert "trajectory.npz: not a trajectory file written by impctl run" in capsys.readouterr().err
+
+
+def _summary(ks, best):
+    return {"trials": [{"k": k} for k in ks], "metrics": {"best_trial": best}}
+
+
+def test_select_trials_names_numbers_and_all():
+    keys = [f"trial_{k:03d}" for k in range(1, 11)]
+    s = _summary(range(1, 11), 4)
+    assert select_trials(s, keys, "last, first,best,4") == ["trial_001", "trial_004", "trial_010"]
+    assert select_trials(s, keys, "ALL") == keys
+    assert shown_trial_keys(s, keys) == ["trial_001", "trial_004", "trial_010"]
+    kept = ["trial_001", "trial_004", "trial_010"]  # keep_trials: first_best_last
+    with pytest.raises(ImpctlError, match=r"trial 5 was not kept .*kept: 1, 4, 10.*keep_trials=all"):
+        select_trials(s, kept, "5")
+    with pytest.raises(ImpctlError, match="no best trial"):
+        select_trials(_summary([1, 2], None), ["trial_001", "trial_002"], "best")
+    single = {"trials": [], "metrics": {}}
+    assert select_trials(single, [""], "all") == [""]
+    with pytest.raises(ImpctlError, match="single run"):
+        select_trials(single, [""], "1")
+
+
+def test_adding_keeps_the_manifest_and_marks_a_failure_incomplete(tmp_path):
+    with RunDirectory(tmp_path) as rd:
+        (tmp_path / "summary.json").write_text("{}")
+        rd.record(tmp_path / "summary.json")
+    with pytest.raises(RuntimeError):
+        with RunDirectory(tmp_path, adding=True) as rd:
+            (tmp_path / "a.png").write_bytes(b"")
+            raise RuntimeError("plotting failed")
+    manifest = json.loads((tmp_path / MANIFEST_NAME).read_text())
+    assert manifest["files"] == ["summary.json"] and manifest["status"] == "incomplete"
+    with RunDirectory(tmp_path):  # the next run cleans by output names, a.png included
+        pass
+    assert not (tmp_path / "a.png").exists()
