@@ -7,9 +7,16 @@ and once with the simulation alone (no results directory). Prints per configurat
 time, the outputs' share of the wall time ``(t_outputs - t_sim_only) / t_outputs``, the number
 of files written and the peak RSS, and the ratios of peak RSS 100 vs 10 trials.
 
+The CPU time (user + system, the run's process and its plot workers) and its outputs share are
+printed too: on a machine shared with other jobs the wall-time share swings with their load, the
+CPU share much less (but it does not show what rendering the figures in worker processes saves
+in wall time). ``worker`` is the peak RSS of the largest plot worker (forked from the run, so its
+RSS counts the pages it shares with the run; 0 when the figures were rendered in the run's process).
+
 Targets: outputs ≤ 25 % of the wall time (30 and 100 trials); peak RSS of the 100-trial run
-≤ 1.3× the 10-trial run (with outputs). Both runs of a pair are interleaved in rounds, so a loaded
-machine slows them alike; the share is a ratio within one round.
+≤ 1.3× the 10-trial run (with outputs), for the run's process and for a plot worker. Both runs of
+a pair are interleaved in rounds, so a loaded machine slows them alike; the share is a ratio within
+one round.
 
 Run: ``.venv/bin/python benchmarks/bench_outputs.py [--trials 10 30 100] [--repeats N]``.
 """
@@ -28,19 +35,21 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 _CHILD = r"""
-import json, resource, sys, time
+import json, os, resource, sys, time
 from pathlib import Path
 from impctl.loading import load_scenario
 from impctl.experiment import run_scenario
 trials, out = int(sys.argv[1]), sys.argv[2]
 scenario = load_scenario(sys.argv[3], [f"learner.trials={trials}"])
-t0 = time.perf_counter()
+c0, t0 = os.times(), time.perf_counter()
 result = run_scenario(scenario, Path(out) if out != "-" else None)
-wall = time.perf_counter() - t0
-files = len(list(Path(out).iterdir())) if out != "-" else 0
-print(json.dumps({"wall_s": wall, "files": files,
+wall, c1 = time.perf_counter() - t0, os.times()
+cpu = sum(getattr(c1, a) - getattr(c0, a) for a in ("user", "system", "children_user", "children_system"))
+files = len([p for p in Path(out).iterdir() if not p.name.startswith(".")]) if out != "-" else 0
+print(json.dumps({"wall_s": wall, "cpu_s": cpu, "files": files,
                   "trials_run": result.summary["metrics"].get("trials_run"),
-                  "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0}))
+                  "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
+                  "worker_rss_mb": resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0}))
 """
 
 
@@ -73,21 +82,26 @@ def main(argv: list[str] | None = None) -> int:
                   f"{with_out[-1]['wall_s']:.1f} s, simulation only {sim_only[-1]['wall_s']:.1f} s",
                   file=sys.stderr, flush=True)
         shares = [(w["wall_s"] - s["wall_s"]) / w["wall_s"] for w, s in zip(with_out, sim_only)]
+        cpu_shares = [(w["cpu_s"] - s["cpu_s"]) / w["cpu_s"] for w, s in zip(with_out, sim_only)]
         rows[n] = {
             "wall_s": statistics.median(w["wall_s"] for w in with_out),
             "sim_s": statistics.median(s["wall_s"] for s in sim_only),
             "share": statistics.median(shares),
+            "cpu_s": statistics.median(w["cpu_s"] for w in with_out),
+            "cpu_share": statistics.median(cpu_shares),
             "files": with_out[0]["files"],
             "trials_run": with_out[0]["trials_run"],
             "rss_mb": statistics.median(w["peak_rss_mb"] for w in with_out),
+            "worker_rss_mb": statistics.median(w["worker_rss_mb"] for w in with_out),
             "rss_sim_mb": statistics.median(s["peak_rss_mb"] for s in sim_only),
         }
     print(f"{args.scenario.name}: outputs vs simulation only (fresh process each; machine shared)")
-    print(f"{'trials':>6s} {'run':>5s} {'wall s':>8s} {'sim s':>8s} {'outputs':>8s} {'files':>6s} "
-          f"{'RSS MB':>8s} {'RSS sim':>8s}")
+    print(f"{'trials':>6s} {'run':>5s} {'wall s':>8s} {'sim s':>8s} {'outputs':>8s} {'cpu s':>8s} {'out cpu':>8s} "
+          f"{'files':>6s} {'RSS MB':>8s} {'worker':>8s} {'RSS sim':>8s}")
     for n, row in rows.items():
         print(f"{n:6d} {row['trials_run']!s:>5s} {row['wall_s']:8.2f} {row['sim_s']:8.2f} "
-              f"{100 * row['share']:7.1f}% {row['files']:6d} {row['rss_mb']:8.0f} {row['rss_sim_mb']:8.0f}")
+              f"{100 * row['share']:7.1f}% {row['cpu_s']:8.2f} {100 * row['cpu_share']:7.1f}% {row['files']:6d} "
+              f"{row['rss_mb']:8.0f} {row['worker_rss_mb']:8.0f} {row['rss_sim_mb']:8.0f}")
     met = True
     for n, row in rows.items():
         if n >= 30:
@@ -96,10 +110,13 @@ def main(argv: list[str] | None = None) -> int:
             print(f"outputs share at {n} trials: {100 * row['share']:.1f} % (≤ 25 %: {'met' if ok else 'NOT met'})")
     lo, hi = min(rows), max(rows)
     if lo != hi:
-        ratio = rows[hi]["rss_mb"] / rows[lo]["rss_mb"]
-        ok = ratio <= 1.3
-        met &= ok
-        print(f"peak RSS {hi} vs {lo} trials: {ratio:.2f}x (≤ 1.3x: {'met' if ok else 'NOT met'})")
+        for label, key in (("peak RSS", "rss_mb"), ("peak RSS of a plot worker", "worker_rss_mb")):
+            if rows[lo][key] <= 0:
+                continue  # no workers (figures rendered in the run's process)
+            ratio = rows[hi][key] / rows[lo][key]
+            ok = ratio <= 1.3
+            met &= ok
+            print(f"{label} {hi} vs {lo} trials: {ratio:.2f}x (≤ 1.3x: {'met' if ok else 'NOT met'})")
     print("targets: " + ("all met" if met else "NOT all met"))
     return 0 if met else 1
 

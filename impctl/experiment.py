@@ -288,25 +288,33 @@ def _run_scenario(scenario, out_dir, viewer, plots, progress, should_stop, exper
                 output_progress(message)
 
         result.files.append(write_summary(out_dir, result.summary))
-        if outputs.trajectory:
-            tell("trajectory.npz")
-            path = out_dir / "trajectory.npz"
-            single = result.trajectories.get("")
-            save_trajectories(path, single if single is not None else result.trajectories)
-            result.files.append(path)
-        if plots:
-            result.files.extend(_plots(out_dir, result, tell))
-        if viewer:
-            tell("viewer.html")
-            result.files.extend(_viewer(out_dir, exp, result))
+        # the figures (the costliest output) are rendered in worker processes where that is
+        # safe (impctl.outputs.PlotWriter) while this process writes the trajectories and viewer
+        writer = _plots(out_dir, result, tell) if plots else None
+        try:
+            if outputs.trajectory:
+                tell("trajectory.npz")
+                path = out_dir / "trajectory.npz"
+                single = result.trajectories.get("")
+                save_trajectories(path, single if single is not None else result.trajectories)
+                result.files.append(path)
+            if viewer:
+                tell("viewer.html")
+                result.files.extend(_viewer(out_dir, exp, result))
+        except BaseException:
+            if writer is not None:
+                writer.cancel()
+            raise
+        if writer is not None:
+            result.files.extend(writer.wait())
     return result
 
 
-def _plots(out_dir: Path, result: RunResult, tell: Callable[[str], None]) -> list[Path]:
-    from .viz.plots import write_plots  # matplotlib: imported only when plots are written
+def _plots(out_dir: Path, result: RunResult, tell: Callable[[str], None]):
+    from .outputs import PlotWriter  # matplotlib: imported only when plots are written
 
-    return list(write_plots(out_dir, result.summary, result.trajectories,
-                            progress=lambda i, n, name: tell(f"plot {i}/{n} {name}")))
+    return PlotWriter(out_dir, result.summary, result.trajectories,
+                      progress=lambda i, n, name: tell(f"plot {i}/{n} {name}")).start()
 
 
 def _viewer(out_dir: Path, exp: Experiment, result: RunResult) -> list[Path]:

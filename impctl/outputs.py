@@ -148,13 +148,141 @@ def plot_results(results_dir: Path, trials: str | None = None,
     load_results(results_dir)  # refuse a non-results folder before taking its lock
     with RunDirectory(results_dir, outputs=RUN_OUTPUTS, adding=True) as rundir:
         summary, trajectories = load_results(results_dir)  # again under the lock: a finished run
-        from .viz.plots import write_plots
-
         if trials is None:
-            written = write_plots(results_dir, summary, trajectories, progress=progress)
+            writer = PlotWriter(results_dir, summary, trajectories, progress)
         else:
             keys = select_trials(summary, trajectories, trials)
-            written = write_plots(results_dir, summary, trajectories, progress=progress,
-                                  trials=keys, overview=False)
+            writer = PlotWriter(results_dir, summary, trajectories, progress, trials=keys, overview=False)
+        written = writer.start().wait()
         rundir.record(*written)
     return written
+
+
+# --------------------------------------------------------------------------------------------
+# writing figures in worker processes
+# --------------------------------------------------------------------------------------------
+
+_JOB: dict = {}  # what forked workers render: set before the pool forks, read by _render_one
+
+
+def parallel_workers(n_figures: int) -> int:
+    """How many worker processes may render ``n_figures`` figures: 0 (render here) unless this
+    is a single-threaded process that may fork (the CLI; never a daemonic pool worker, e.g. a
+    sweep's, nor a process with other threads, e.g. a Jupyter kernel, where fork is unsafe)
+    on a machine with more than one core; then up to one per core (at most 4)."""
+    import multiprocessing
+    import os
+    import threading
+
+    if n_figures < 2 or "fork" not in multiprocessing.get_all_start_methods():
+        return 0
+    if threading.active_count() > 1 or multiprocessing.current_process().daemon:
+        return 0
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except AttributeError:  # not Linux
+        cores = os.cpu_count() or 1
+    return 0 if cores < 2 else min(cores, n_figures, 4)
+
+
+def _worker_init() -> None:
+    import signal
+
+    # the parent decides on Ctrl-C (it terminates the pool); SIGTERM (Pool.terminate) must end
+    # the worker, not reach a handler inherited from the run
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    if hasattr(signal, "SIGHUP"):
+        signal.signal(signal.SIGHUP, signal.SIG_IGN)
+
+
+def _render_one(index: int) -> str | None:
+    from .viz.plots import save_figure
+
+    name, make = _JOB["makers"][index]
+    fig = make()
+    if fig is None:
+        return None
+    path = save_figure(fig, Path(_JOB["out_dir"]) / name)
+    fig.clear()
+    return str(path)
+
+
+class PlotWriter:
+    """Write a run's figures, in worker processes when :func:`parallel_workers` allows it, while
+    the caller writes its other outputs (``start()``, then ``wait()`` for the paths).
+
+    Each figure is built, saved and dropped in one worker (forked: the trajectories are shared,
+    not copied or pickled), so memory does not grow with the number of figures. Without workers,
+    ``wait()`` writes the figures here, one at a time (:func:`impctl.viz.plots.write_plots`).
+    ``progress(i, n, name)``: before figure i of n is built (here) or after it is written (workers).
+    """
+
+    def __init__(self, out_dir: Path, summary: dict, trajectories: dict[str, Trajectory],
+                 progress: Callable[[int, int, str], None] | None = None, trials=None, overview: bool = True,
+                 workers: int | None = None):
+        from .viz.plots import figure_makers
+
+        self.out_dir = Path(out_dir)
+        self.makers = list(figure_makers(summary, trajectories, trials, overview))  # checks inputs
+        self.progress = progress
+        self.args = (summary, trajectories, trials, overview)
+        self.workers = parallel_workers(len(self.makers)) if workers is None else workers
+        self._pool = None
+        self._results: list = []
+
+    def start(self) -> PlotWriter:
+        if self.workers < 1:
+            return self
+        import multiprocessing
+
+        import matplotlib.backends.backend_agg  # noqa: F401  imported once here, before the fork
+        import matplotlib.figure  # noqa: F401
+
+        self.out_dir.mkdir(parents=True, exist_ok=True)
+        _JOB.update(makers=self.makers, out_dir=str(self.out_dir))
+        try:
+            self._pool = multiprocessing.get_context("fork").Pool(self.workers, initializer=_worker_init)
+        finally:
+            _JOB.clear()  # the workers have their copy
+        done = {"n": 0}
+        n = len(self.makers)
+
+        def finished(path, name):
+            done["n"] += 1
+            if self.progress is not None:
+                self.progress(done["n"], n, name)
+
+        # the costliest first (the overview figures draw every kept trial), so no worker waits last
+        for index in sorted(range(n), key=lambda i: not self.makers[i][0].startswith(("tracking", "metrics"))):
+            name = self.makers[index][0]
+            self._results.append((index, self._pool.apply_async(
+                _render_one, (index,), callback=lambda path, name=name: finished(path, name))))
+        self._pool.close()
+        return self
+
+    def cancel(self) -> None:
+        """Stop the workers (the caller failed; the figures are not needed)."""
+        if self._pool is not None:
+            self._pool.terminate()
+            self._pool.join()
+            self._pool = None
+
+    def wait(self) -> list[Path]:
+        """The paths written, in figure order; raises what a worker raised."""
+        if self._pool is None:
+            from .viz.plots import write_plots
+
+            summary, trajectories, trials, overview = self.args
+            return list(write_plots(self.out_dir, summary, trajectories, progress=self.progress,
+                                    trials=trials, overview=overview))
+        try:
+            paths = {index: result.get() for index, result in self._results}
+            self._pool.join()
+        except BaseException:
+            self._pool.terminate()
+            self._pool.join()
+            raise
+        finally:
+            self._pool = None
+        return [Path(paths[i]) for i in sorted(paths) if paths[i] is not None]

@@ -130,3 +130,33 @@ def test_adding_keeps_the_manifest_and_marks_a_failure_incomplete(tmp_path):
     with RunDirectory(tmp_path):  # the next run cleans by output names, a.png included
         pass
     assert not (tmp_path / "a.png").exists()
+
+
+def test_plot_workers_write_the_same_files_as_one_process(learning_run, tmp_path):
+    from impctl.outputs import PlotWriter, load_results
+
+    summary, trajectories = load_results(learning_run[0])
+    some = dict(trials=["trial_001", "trial_002", "trial_003"], overview=False)  # three cheap figures
+    serial = PlotWriter(tmp_path / "serial", summary, trajectories, workers=0, **some).start().wait()
+    calls = []
+    parallel = PlotWriter(tmp_path / "parallel", summary, trajectories, workers=2, **some,
+                          progress=lambda i, n, name: calls.append((i, n, name))).start().wait()
+    assert [p.name for p in parallel] == [p.name for p in serial] == [
+        f"impedance_error_trial_00{k}.png" for k in (1, 2, 3)]
+    for a, b in zip(serial, parallel):
+        assert a.read_bytes() == b.read_bytes(), a.name
+    assert sorted(i for i, _, _ in calls) == list(range(1, calls[0][1] + 1))  # one line per figure
+
+
+def test_a_failing_plot_worker_fails_the_writer(learning_run, tmp_path, monkeypatch):
+    from impctl.outputs import PlotWriter, load_results
+    from impctl.viz import plots
+
+    def broken(summary):
+        raise ValueError("metrics figure broken")
+
+    monkeypatch.setattr(plots, "figure_metrics_per_trial", broken)  # the forked workers inherit it
+    summary, trajectories = load_results(learning_run[0])
+    monkeypatch.setattr(plots, "figure_tracking", lambda *a: None)  # nothing else to draw
+    with pytest.raises(ValueError, match="metrics figure broken"):
+        PlotWriter(tmp_path, summary, trajectories, workers=2, trials=[]).start().wait()

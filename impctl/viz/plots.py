@@ -74,7 +74,8 @@ def _figure(rows: int, cols: int, *, size=(8.0, 6.0), sharex=True):
     return fig, axs
 
 
-def _save(fig, path: Path) -> Path:
+def save_figure(fig, path: Path) -> Path:
+    """Write ``fig`` to ``path`` as PNG, atomically."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
     FigureCanvasAgg(fig)
@@ -699,7 +700,7 @@ def _safe_name(key: str) -> str:
     return "".join(c if (c.isalnum() or c in "_-") else "_" for c in (key or "run"))
 
 
-def _figure_makers(summary: dict, trajectories: dict[str, Trajectory], trials=None, overview: bool = True):
+def figure_makers(summary: dict, trajectories: dict[str, Trajectory], trials=None, overview: bool = True):
     """(file name, zero-argument function building that Figure or None), in file order: a
     figure is built only when asked for, so a writer can build, save and drop one at a time.
 
@@ -742,7 +743,7 @@ def _figure_makers(summary: dict, trajectories: dict[str, Trajectory], trials=No
 def figures(summary: dict, trajectories: dict[str, Trajectory], trials=None, overview: bool = True) -> dict:
     """File name -> matplotlib Figure, for every plot the data supports (nothing is written);
     ``trials`` and ``overview`` as for :func:`write_plots`."""
-    figs = {name: make() for name, make in _figure_makers(summary, trajectories, trials, overview)}
+    figs = {name: make() for name, make in figure_makers(summary, trajectories, trials, overview)}
     return {name: fig for name, fig in figs.items() if fig is not None}
 
 
@@ -758,7 +759,7 @@ def write_plots(out_dir: Path, summary: dict, trajectories: dict[str, Trajectory
     Chien); default the trials the viewer shows (first, best, last). The others are written on
     demand (``impctl plot DIR --trials``). overview: False writes only those per-trial figures.
     """
-    makers = list(_figure_makers(summary, trajectories, trials, overview))  # checks the inputs before any file
+    makers = list(figure_makers(summary, trajectories, trials, overview))  # checks the inputs before any file
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     written = []
@@ -768,7 +769,7 @@ def write_plots(out_dir: Path, summary: dict, trajectories: dict[str, Trajectory
             progress(i, len(makers), name)
         fig = make()
         if fig is not None:
-            written.append(_save(fig, out_dir / name))
+            written.append(save_figure(fig, out_dir / name))
             fig.clear()
         del fig
     return written
