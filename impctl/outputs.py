@@ -15,6 +15,7 @@ import json
 import zipfile
 from collections.abc import Callable, Iterable
 from pathlib import Path
+from typing import Any
 
 from .exceptions import ImpctlError
 from .trajectory import Trajectory, load_trajectories
@@ -228,7 +229,7 @@ class PlotWriter:
         self.progress = progress
         self.args = (summary, trajectories, trials, overview)
         self.workers = parallel_workers(len(self.makers)) if workers is None else workers
-        self._pool = None
+        self._pool: Any = None  # a multiprocessing Pool while the workers render
         self._results: list = []
 
     def start(self) -> PlotWriter:
