@@ -34,7 +34,7 @@ test: $(STAMP) browser
 	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m pytest
 
 lint: $(STAMP)
-	$(BIN)/ruff check impctl tests benchmarks
+	$(BIN)/ruff check impctl tests benchmarks examples
 	$(BIN)/mypy
 
 bench: $(STAMP)

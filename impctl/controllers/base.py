@@ -168,6 +168,29 @@ class TracksForce(Protocol):
 
 
 @runtime_checkable
+class VariableImpedance(Protocol):
+    """A controller whose impedance may change at every control step (the Gymnasium environment,
+    :mod:`impctl.envs`, robosuite's ``variable`` / ``variable_kp`` modes).
+
+    The impedance is diagonal over the controller's axes: one stiffness and one damping ratio per
+    axis; the damping follows from the ratio and the controller's target inertia
+    (:func:`impctl.controllers.gains.damping_from_ratio`).
+    """
+
+    def impedance_axes(self) -> tuple[str, ...]:
+        """Names of the axes the stiffness and damping ratio act on (e.g. ``("x", "y", "z")``)."""
+        ...
+
+    def impedance(self) -> tuple[np.ndarray, np.ndarray]:
+        """The impedance in force: (stiffness (m,) N/m, N·m/rad; damping ratio (m,), dimensionless)."""
+        ...
+
+    def set_impedance(self, stiffness: np.ndarray, damping_ratio: np.ndarray) -> None:
+        """Stiffness (m,) (>= 0) and damping ratio (m,) (>= 0) from the next step on."""
+        ...
+
+
+@runtime_checkable
 class ReportsTrialParameters(Protocol):
     """A controller whose per-trial parameters are recorded (summary.json ``controller``)."""
 

@@ -44,7 +44,7 @@ from ..dynamics import RobotDynamics
 from ..exceptions import InvalidGains
 from ..logged import DAMPING, STIFFNESS, Logged
 from .base import Command, Controller, ControllerContext
-from .gains import impedance_matrices
+from .gains import damping_from_ratio, impedance_matrices
 
 _dot, _subtract = np.dot, np.subtract
 
@@ -109,9 +109,11 @@ class CartesianImpedance(Controller):
         self.M, self.K, self.D = impedance_matrices(
             inertia, stiffness, damping, damping_ratio, m, stiffness_may_be_zero=True
         )
+        # the ratio the damping was designed with (per axis); None when D was given
+        self._damping_ratio: np.ndarray | None = (
+            np.broadcast_to(np.asarray(damping_ratio, dtype=float), (m,)).copy() if damping is None else None
+        )
         self.Minv = np.linalg.inv(self.M)
-        self.MinvD = self.Minv @ self.D
-        self.MinvK = self.Minv @ self.K
         self.lam2 = _nonneg(damping_lambda, "damping_lambda") ** 2
         self.dyn = RobotDynamics(context.granted_model())
         self.model, self.data = self.dyn.model, self.dyn.data
@@ -140,16 +142,16 @@ class CartesianImpedance(Controller):
         self.R_dT = np.ascontiguousarray(self.R_d.T)
         # G maps z = [ẋ − ẋ_d; Δx; h; ẍ_d] (21) to the target acceleration ẍ* (6) of eq. (32);
         # the impedance matrices act on the selected axes only (other rows are zero).
-        full_minv = np.zeros((6, 6))
-        full_d = np.zeros((6, 6))
-        full_k = np.zeros((6, 6))
-        ix = np.ix_(self.rows, self.rows)
-        full_minv[ix], full_d[ix], full_k[ix] = self.Minv, self.MinvD, self.MinvK
+        self._ix = np.ix_(self.rows, self.rows)
+        lin = [i for i, r in enumerate(self.rows) if r < 3]
+        self._lin_ix = np.ix_(lin, lin)
         self._G = np.zeros((6, 21))
-        self._G[:, 0:6] = -full_d
-        self._G[:, 6:12] = -full_k
-        self._G[:, 12:18] = full_minv
+        self._G[:, 12:18][self._ix] = self.Minv
         self._G[0:3, 18:21] = np.eye(3)
+        # the target inertia's diagonal when M is diagonal (set_impedance's closed form), else None
+        m_diag = np.diag(self.M).copy()
+        self._m_diag = None if np.any(self.M - np.diag(m_diag)) else m_diag
+        self._apply_gains(self.K, self.D)
         self._z = np.zeros(21)
         z = self._z
         # contiguous views into z: twist (6), its linear part (3), Δp (3), e_R (3), h (6), ẍ_d (3)
@@ -158,10 +160,59 @@ class CartesianImpedance(Controller):
         self._lam2_eye = self.lam2 * np.eye(m)
         self._full = m == 6
         self._info: dict[str, Any] = {}
+
+    def _apply_gains(self, K: np.ndarray, D: np.ndarray) -> None:
+        """Install stiffness K and damping D ((m, m)) in the law of eq. (32)."""
+        self.K, self.D = K, D
+        self.MinvD = self.Minv @ D
+        self.MinvK = self.Minv @ K
+        # the −M⁻¹D and −M⁻¹K blocks of G (eq. (32)), in place: a step reads G
+        self._G[:, 0:6][self._ix] = -self.MinvD
+        self._G[:, 6:12][self._ix] = -self.MinvK
         # translational blocks over the selected x/y/z axes (logged for the viewer's ellipsoids)
-        lin = [i for i, r in enumerate(self.rows) if r < 3]
-        self._K_xyz = self.K[np.ix_(lin, lin)].copy()
-        self._D_xyz = self.D[np.ix_(lin, lin)].copy()
+        self._K_xyz = K[self._lin_ix]
+        self._D_xyz = D[self._lin_ix]
+
+    # --- variable impedance (impctl.controllers.base.VariableImpedance) ---------------------------
+    def impedance_axes(self) -> tuple[str, ...]:
+        """The selected task axes (names from :data:`AXES`)."""
+        return tuple(AXES[r] for r in self.rows)
+
+    def impedance(self) -> tuple[np.ndarray, np.ndarray]:
+        """(diag K (m,) N/m or N·m/rad, damping ratio (m,)). InvalidGains for a coupled K (not diagonal).
+
+        The ratio is the one D was designed with, or, for a given D, D_ii / (2 √(K_ii M_ii)) (0 where K_ii = 0).
+        """
+        k = np.diag(self.K).copy()
+        if np.any(self.K - np.diag(k)):
+            raise InvalidGains("controller.params.stiffness: a variable impedance is diagonal (one stiffness "
+                               "per axis); this stiffness matrix is coupled")
+        if self._damping_ratio is not None:
+            return k, self._damping_ratio.copy()
+        denom = 2.0 * np.sqrt(k * np.diag(self.M))
+        ratio = np.divide(np.diag(self.D), denom, out=np.zeros(self.m), where=denom > 0)
+        return k, ratio
+
+    def set_impedance(self, stiffness, damping_ratio) -> None:
+        """Stiffness (m,) (>= 0, N/m and N·m/rad) and damping ratio (m,) (>= 0) from the next step on;
+        D = damping_from_ratio(M, diag K, ratio) (Roveda V-A's D_ii = 2 ξ_i √(K_ii M_ii) for diagonal M)."""
+        k = np.asarray(stiffness, dtype=float)
+        ratio = np.asarray(damping_ratio, dtype=float)
+        if k.shape != (self.m,) or ratio.shape != (self.m,):
+            raise InvalidGains(f"set_impedance: expected {self.m} stiffness values and {self.m} damping ratios "
+                               f"(axes {list(self.impedance_axes())}), got shapes {k.shape} and {ratio.shape}")
+        if not (np.isfinite(k).all() and (k >= 0).all()):
+            raise InvalidGains(f"set_impedance: stiffness must be finite and >= 0, got {k.tolist()}")
+        K = np.diag(k)
+        if self._m_diag is not None:
+            # damping_from_ratio's diagonal case, D_ii = 2 ξ_i √(K_ii M_ii), without its checks of M, K
+            if not (np.isfinite(ratio).all() and (ratio >= 0).all()):
+                raise InvalidGains(f"set_impedance: damping ratio must be finite and >= 0, got {ratio.tolist()}")
+            D = np.diag(2.0 * ratio * np.sqrt(k * self._m_diag))
+        else:
+            D = damping_from_ratio(self.M, K, ratio)
+        self._damping_ratio = np.array(ratio)
+        self._apply_gains(K, D)
 
     def step(self, t, q, v, setpoint, wrench):
         model, data, fid = self.model, self.data, self.fid

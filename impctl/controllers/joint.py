@@ -13,7 +13,7 @@ from ..dynamics import RobotDynamics
 from ..exceptions import InvalidGains
 from ..logged import TASK_POSITION_ERROR, Logged
 from .base import Command, Controller, ControllerContext
-from .gains import gain_matrix, impedance_matrices
+from .gains import damping_from_ratio, gain_matrix, impedance_matrices
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -95,6 +95,10 @@ class JointImpedance(_FeedforwardMixin, Controller):
         super().__init__(context)
         n = context.nv
         self.Md, self.Kd, self.Dd = impedance_matrices(inertia, stiffness, damping, damping_ratio, n)
+        # the ratio the damping was designed with (per joint); None when D_d was given
+        self._damping_ratio: np.ndarray | None = (
+            np.broadcast_to(np.asarray(damping_ratio, dtype=float), (n,)).copy() if damping is None else None
+        )
         self.Md_inv = np.linalg.inv(self.Md)
         self.Md_inv_Dd = self.Md_inv @ self.Dd
         self.Md_inv_Kd = self.Md_inv @ self.Kd
@@ -120,6 +124,37 @@ class JointImpedance(_FeedforwardMixin, Controller):
             tau += self.context.friction.torque(v)
         tau = tau + self._ff(t)
         return Command(tau, {"joint_error": e})
+
+    # --- variable impedance (impctl.controllers.base.VariableImpedance) ---------------------------
+    def impedance_axes(self) -> tuple[str, ...]:
+        """The joints' names (the granted model's)."""
+        return tuple(self.dyn.model.names[1:])
+
+    def impedance(self) -> tuple[np.ndarray, np.ndarray]:
+        """(diag K_d (nv,) N·m/rad, damping ratio (nv,)); InvalidGains for a coupled K_d."""
+        k = np.diag(self.Kd).copy()
+        if np.any(self.Kd - np.diag(k)):
+            raise InvalidGains("controller.params.stiffness: a variable impedance is diagonal (one stiffness "
+                               "per joint); this stiffness matrix is coupled")
+        if self._damping_ratio is not None:
+            return k, self._damping_ratio.copy()
+        return k, np.diag(self.Dd) / (2.0 * np.sqrt(k * np.diag(self.Md)))
+
+    def set_impedance(self, stiffness, damping_ratio) -> None:
+        """K_d = diag(stiffness) (> 0, N·m/rad) and D_d from the ratio (>= 0) and M_d, from the next step on."""
+        n = self.context.nv
+        k = np.asarray(stiffness, dtype=float)
+        ratio = np.asarray(damping_ratio, dtype=float)
+        if k.shape != (n,) or ratio.shape != (n,):
+            raise InvalidGains(f"set_impedance: expected {n} stiffness values and {n} damping ratios, "
+                               f"got shapes {k.shape} and {ratio.shape}")
+        if not (np.all(np.isfinite(k)) and np.all(k > 0)):
+            raise InvalidGains(f"set_impedance: joint stiffness must be finite and > 0, got {k.tolist()}")
+        self.Kd = np.diag(k)
+        self.Dd = damping_from_ratio(self.Md, self.Kd, ratio)
+        self._damping_ratio = np.array(ratio)
+        self.Md_inv_Dd = self.Md_inv @ self.Dd
+        self.Md_inv_Kd = self.Md_inv @ self.Kd
 
 
 from ..registry import register  # noqa: E402

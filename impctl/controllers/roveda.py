@@ -261,6 +261,13 @@ class RovedaForceTrackingImpedance(CartesianImpedance):
         self.push_sign = float(push_sign)
         self.target_force = float(target_force_n)
         self.contact_threshold = float(contact_threshold_n)
+        self._axis_gains()
+        self.set_force_tracking_gains(force_gain, additional_damping_ratio)
+        self.reset()
+
+    def _axis_gains(self) -> None:
+        """K, M, D along the force axis (the set-point law (15) and G_d of (20) use them)."""
+        force_axis = "xyz"[self.axis]
         self.k_axis = float(self.K[self.axis, self.axis])
         self.m_axis = float(self.M[self.axis, self.axis])
         if not self.k_axis > 0:
@@ -273,8 +280,13 @@ class RovedaForceTrackingImpedance(CartesianImpedance):
         if off_d > 0:
             raise InvalidGains("controller.params.damping: the force-tracking axis must be decoupled")
         self.d_axis = float(self.D[self.axis, self.axis])
-        self.set_force_tracking_gains(force_gain, additional_damping_ratio)
-        self.reset()
+
+    def set_impedance(self, stiffness, damping_ratio) -> None:
+        """As :meth:`CartesianImpedance.set_impedance`; the force axis's K, M, D and G_d (eq. (20))
+        follow (the stiffness along the force axis must stay > 0)."""
+        super().set_impedance(stiffness, damping_ratio)
+        self._axis_gains()
+        self.set_force_tracking_gains(self.force_gain, self.xi)
 
     def target_force_n(self) -> float:
         """The force set-point f^d (N) (:class:`~impctl.controllers.base.TracksForce`)."""

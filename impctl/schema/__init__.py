@@ -4,6 +4,7 @@
 - :mod:`.sections`: robot, plant, environment, reference, controller, learner, simulation,
   task, outputs — the only place keys, defaults and limits are written;
 - :mod:`.identification`: the ``identification:`` section;
+- :mod:`.gym_env`: the ``gym_env:`` section (the Gymnasium environment's action, bounds, reward);
 - :mod:`.document`: :class:`Scenario` (run) and :class:`IdentificationScenario`;
 - :mod:`.errors`: pydantic errors → one ScenarioError (file, key path, found, accepted);
 - :mod:`.export`: the JSON Schema (``impctl schema``).

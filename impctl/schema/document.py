@@ -14,6 +14,7 @@ from typing import Any
 
 from pydantic import PrivateAttr
 
+from .gym_env import GymEnv
 from .identification import Identification
 from .sections import Controller, Environment, Free, Learner, Outputs, Plant, Rates, Reference, Robot, Simulation, Task
 from .types import FrozenDict, NonNegInt, Section, Str
@@ -67,6 +68,7 @@ class Scenario(_Document):
     learner: Learner | None = None
     simulation: Simulation
     task: Task = Task()
+    gym_env: GymEnv = GymEnv()  # impctl.envs only (the Gymnasium environment); impctl run ignores it
 
     @property
     def is_learning(self) -> bool:
