@@ -29,7 +29,8 @@ from .learning.runner import StopRule
 from .model import Payload, RobotModel, load_robot
 from .references import REFERENCE_KINDS, Reference, reference_from_config
 from .schema import Scenario
-from .schema.sections import ENVIRONMENT_KINDS, Perturbation, Plant, Robot
+from .schema.components import reference_keywords
+from .schema.sections import CURRENT_KEYS, ENVIRONMENT_KINDS, Perturbation, Plant, Robot
 from .schema.types import FrozenDict, describe, thaw
 from .sim.actuators import Actuator
 from .sim.contact import (
@@ -146,6 +147,20 @@ def perturbed(w: _Where, robot: RobotModel, p: Perturbation, path: str, name: st
         w.fail(path, str(exc))
 
 
+def check_mass_matrix(w: _Where, robot: RobotModel, q: np.ndarray, path: str, where: str = "robot.q0") -> None:
+    """Refuse a model whose joint-space mass matrix M(q) is not positive definite at ``q`` (a
+    perturbation that scales an inertia to almost nothing: NaN or a blow-up at the first step).
+    Criterion: smallest eigenvalue > 1e-12 × largest (the relative precision left to a solve)."""
+    import pinocchio as pin
+
+    M = pin.crba(robot.model, robot.create_data(), np.asarray(q, dtype=float))
+    M = np.triu(M) + np.triu(M, 1).T
+    lam = np.linalg.eigvalsh(M)
+    if not (np.all(np.isfinite(lam)) and lam[0] > 1e-12 * max(lam[-1], 1e-300)):
+        w.fail(path, f"the mass matrix of {robot.name} at {where} is not positive definite (eigenvalues "
+                     f"{lam[0]:.3g} .. {lam[-1]:.3g} kg·m²); check the inertia scales, masses and payload")
+
+
 def friction_model(w: _Where, cfg: FrozenDict | None, path: str, nv: int) -> FrictionModel | None:
     if cfg is None:
         return None
@@ -232,11 +247,16 @@ def environment_model(env: Any, tool0: np.ndarray) -> Any:
 
 def reference_model(w: _Where, cfg: Mapping[str, Any], q0: np.ndarray, tool0: np.ndarray) -> Reference:
     params = {k: v for k, v in thaw(cfg).items() if k != "kind"}
-    space = params.get("space", "joint")
+    defaults = {k.name: k.default for k in reference_keywords(cfg["kind"], cfg)}
+    space = params.get("space", defaults.get("space", "joint"))  # a circle is cartesian by default
     current = tool0 if space == "cartesian" else q0
-    for key in ("start", "q0", "position"):
+    for key in CURRENT_KEYS:
         if key in params and isinstance(params[key], str) and params[key] == "current":
             params[key] = current.copy()
+        elif isinstance(params.get(key), list) and len(params[key]) != current.size:
+            what = "tool coordinates (m)" if space == "cartesian" else "joint positions (rad)"
+            w.fail(f"reference.{key}",
+                   f"a {space} reference needs {current.size} {what}, got {len(params[key])} values")
     if "offset" in params:
         offset = params.pop("offset")
         start = np.asarray(params["start"], dtype=float)
@@ -297,6 +317,7 @@ def _parts(scenario: Scenario) -> _Parts:
     except ImpctlError as exc:
         w.fail("robot.q0", str(exc))
     plant_robot, plant_friction, limits = plant_parts(w, scenario.plant, robot)
+    check_mass_matrix(w, plant_robot, q0, "plant")
     actuators = actuator_parameters(w, scenario.plant, robot)
     reference = reference_model(w, scenario.reference, q0, tool0)
 
@@ -311,6 +332,7 @@ def _parts(scenario: Scenario) -> _Parts:
     elif src == "perturbed":
         ctrl_model = perturbed(w, robot, ctrl.model_perturbation, "controller.model_perturbation",
                                f"{robot.name} (controller)")
+        check_mass_matrix(w, ctrl_model, q0, "controller.model_perturbation")
     elif src == "none":
         ctrl_model = None
     else:

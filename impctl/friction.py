@@ -573,6 +573,14 @@ def _config_per_joint(name: str, value: object, n: int) -> FloatArray:
     return np.array(value, dtype=np.float64)
 
 
+def friction_parameter_names(kind: str) -> list[str]:
+    """The keys a friction section of ``kind`` accepts besides ``kind``: its parameters, options and
+    ``preset`` where the kind has presets."""
+    cls = FRICTION_KINDS[kind]
+    presets = [name for name, (k, _) in _PRESETS.items() if k == kind]
+    return list(cls._param_fields) + list(cls._option_fields) + (["preset"] if presets else [])
+
+
 def friction_from_config(kind: str, n_joints: int, params: Mapping[str, Any] | None = None) -> FrictionModel:
     """Build a friction model from a configuration section.
 
@@ -592,7 +600,7 @@ def friction_from_config(kind: str, n_joints: int, params: Mapping[str, Any] | N
         raise ImpctlError(f"friction: expected a mapping of parameter names to values, got {params!r}")
     cls = FRICTION_KINDS[kind]
     presets = [name for name, (k, _) in _PRESETS.items() if k == kind]
-    accepted = list(cls._param_fields) + list(cls._option_fields) + (["preset"] if presets else [])
+    accepted = friction_parameter_names(kind)
     for name in params:
         if name not in accepted:
             raise ImpctlError(

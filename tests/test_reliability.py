@@ -45,7 +45,6 @@ def refused(*argv: str) -> str:
 # ------------------------------------------------------------------ sample limits
 
 
-@pytest.mark.xfail(strict=True, reason="scenario-level limit/check of #15 not yet ported to the pydantic schema that #13 landed (impctl/schema); impctl/limits.py holds it")
 @pytest.mark.parametrize(
     "override, key, figure",
     [
@@ -62,7 +61,6 @@ def test_sample_limit_names_the_key_and_the_override(override, key, figure):
     assert "simulation.max_samples" in err and "1,000,000 samples" in err
 
 
-@pytest.mark.xfail(strict=True, reason="scenario-level limit/check of #15 not yet ported to the pydantic schema that #13 landed (impctl/schema); impctl/limits.py holds it")
 def test_physics_step_limit_and_raising_the_limit():
     err = refused("validate", "quickstart", "--set", "simulation.physics_dt_s=1.0e-8")
     assert "simulation.physics_dt_s: 3 s at physics_dt_s 1e-08 s is 3e+08 physics steps" in err
@@ -74,7 +72,6 @@ def test_physics_step_limit_and_raising_the_limit():
     assert "simulation.max_samples: expected an integer >= 1" in err
 
 
-@pytest.mark.xfail(strict=True, reason="scenario-level limit/check of #15 not yet ported to the pydantic schema that #13 landed (impctl/schema); impctl/limits.py holds it")
 def test_learning_runs_count_the_trials_they_keep_in_memory():
     err = refused("validate", "li_ge_contact", "--set", "learner.keep_trials=all",
                   "--set", "simulation.duration_s=100.0")
@@ -88,7 +85,6 @@ def test_learning_runs_count_the_trials_they_keep_in_memory():
 # ------------------------------------------------------------------ wrong accepts
 
 
-@pytest.mark.xfail(strict=True, reason="scenario-level limit/check of #15 not yet ported to the pydantic schema that #13 landed (impctl/schema); impctl/limits.py holds it")
 def test_zero_inertia_scale_is_refused():
     err = refused("validate", "quickstart", "--set", "plant.perturbation.inertia_scale=0")
     assert "plant.perturbation.inertia_scale: must be > 0" in err
@@ -97,7 +93,6 @@ def test_zero_inertia_scale_is_refused():
     assert "quickstart: plant: the mass matrix of ur10 (plant) at robot.q0 is not positive definite" in err
 
 
-@pytest.mark.xfail(strict=True, reason="scenario-level limit/check of #15 not yet ported to the pydantic schema that #13 landed (impctl/schema); impctl/limits.py holds it")
 def test_misspelt_stop_metric_fails_validation_not_trial_1():
     err = refused("validate", "planar2dof_ilc", "--set", "learner.stop.metric=joint_eror_rms_rad")
     assert "learner.stop.metric: unknown metric 'joint_eror_rms_rad'; accepted: " in err
@@ -171,6 +166,120 @@ def test_truncated_or_damaged_model_file_is_refused(tmp_path):
         load_identified_model(path, ur10)
 
 
+def test_model_file_damaged_text_is_one_clear_error(tmp_path):
+    """Found by the fuzz test: a model file with non-UTF-8 bytes raised UnicodeDecodeError, and
+    the file was read without the scenario loader's limits (duplicate keys: the last one won)."""
+    from impctl.identification import load_identified_model
+    from impctl.model import load_robot
+
+    ur10 = load_robot("ur10")
+    path = _model_file(tmp_path)
+    text = path.read_bytes()
+    path.write_bytes(text[:100] + b"\xe9\xff" + text[100:])
+    with pytest.raises(ModelError, match=r"model.yaml: not UTF-8 text: byte 0xe9 at offset 100"):
+        load_identified_model(path, ur10)
+    path.write_bytes(text + b"version: 1\n")
+    with pytest.raises(ModelError, match=r"model.yaml: .*duplicate key 'version'"):
+        load_identified_model(path, ur10)
+
+
+# ------------------------------------------------------------------ non-finite and ill-typed values
+
+
+def _numeric_leaves(node, path=()):
+    if isinstance(node, bool):
+        return
+    if isinstance(node, (int, float)):
+        yield path
+    elif isinstance(node, dict):
+        for k, v in node.items():
+            yield from _numeric_leaves(v, (*path, k))
+    elif isinstance(node, list):
+        for i, v in enumerate(node):
+            yield from _numeric_leaves(v, (*path, i))
+
+
+def _dotted(path) -> str:
+    return "".join(f"[{p}]" if isinstance(p, int) else (f".{p}" if i else p) for i, p in enumerate(path))
+
+
+@pytest.mark.parametrize("name", sorted(SCENARIOS))
+def test_no_key_of_a_bundled_scenario_accepts_nan_or_infinity(name):
+    """Every number of every bundled scenario, set to NaN, +inf or -inf in turn, is refused by the
+    schema with the key path (or its parent vector) named. Found by the fuzzer: the free-form
+    parts (controller.params, learner.params, reference, friction) took them
+    (li_ge_free's boundary_layer_radps = inf was accepted)."""
+    import copy
+
+    from impctl.exceptions import ScenarioError
+    from impctl.loading import read_yaml
+    from impctl.schema import IdentificationScenario, Scenario
+
+    raw = read_yaml(SCENARIOS[name])  # YAML 1.2 as impctl reads it (1.0e5 is a number)
+    cls = IdentificationScenario if "identification" in raw else Scenario
+    leaves = list(_numeric_leaves(raw))
+    assert len(leaves) >= 3
+    for i, path in enumerate(leaves):
+        tree = copy.deepcopy(raw)
+        node = tree
+        for p in path[:-1]:
+            node = node[p]
+        bad = (float("nan"), float("inf"), float("-inf"))[i % 3]
+        node[path[-1]] = bad
+        with pytest.raises(ScenarioError) as info:
+            cls.from_dict(tree, source=name)
+        key, wanted = info.value.key_path or "", _dotted(path)
+        assert wanted == key or wanted.startswith((key + ".", key + "[")), (wanted, str(info.value))
+
+
+@pytest.mark.parametrize(
+    "overrides, message",
+    [
+        (["controller.params.boundary_layer_radps=.inf"],  # was accepted (fuzzer)
+         "controller.params.boundary_layer_radps: expected a finite number, got inf"),
+        (["environment.kind=[]"], "environment.kind: got []; accepted: free, plane"),  # TypeError: unhashable
+        (["reference.kind={a: 1}"], "reference.kind: got {'a': 1}; accepted: "),
+        (["reference.start=abc"], "reference.start: expected 'current' or a list of numbers, got str 'abc'"),
+        (["reference.start=[a, b, c]"], "reference.start: expected 'current' or a list of numbers"),
+        (["reference.start=[0.1, 0.2]"], "reference.start: a cartesian reference needs 3 tool coordinates (m), got 2"),
+    ],
+)
+def test_free_form_values_are_refused_with_their_key(overrides, message):
+    args = ["validate", "li_ge_free"]
+    for o in overrides:
+        args += ["--set", o]
+    assert f"li_ge_free: {message}" in refused(*args)
+    err = refused("validate", "quickstart", "--set", "reference.offset={x: 1}")  # was a ValueError traceback
+    assert "quickstart: reference.offset: expected a list of numbers, got a mapping" in err
+
+
+def test_friction_keys_and_kinds_are_checked_by_the_schema():
+    err = refused("validate", "ur10_friction_learning", "--set", "plant.friction.zz=1")
+    assert "plant.friction.zz: unknown parameter of 'exponential' friction; accepted: kind, eta1" in err
+    err = refused("validate", "ur10_friction_learning", "--set", "plant.friction.kind=[1]")
+    assert "plant.friction.kind: got [1]; accepted: none, viscous_coulomb, exponential" in err
+    err = refused("validate", "ur10_identification", "--set", "identification.training.reference.kind=[1]")
+    assert "identification.training.reference.kind: got [1]; accepted: sum_of_cosines, fourier" in err
+    err = refused("validate", "ur10_identification", "--set",
+                  "identification.data.tracking.kp=[4000, .nan, 2000, 500, 500, 500]")  # was accepted (fuzzer)
+    assert "identification.data.tracking.kp: values must be finite" in err
+
+
+def test_a_circle_without_space_starts_at_the_tool_not_at_q0(tmp_path):
+    """'start: current' of a circle (cartesian by default) used the joint configuration q0 when the
+    scenario did not repeat 'space: cartesian' (the PUMA's 3 joints made the sizes agree)."""
+    from impctl.build import build
+    from impctl.scenario import load_scenario
+
+    raw = yaml.safe_load(SCENARIOS["jung_hsia_free"].read_text())
+    del raw["reference"]["space"]
+    path = tmp_path / "circle.yaml"
+    path.write_text(yaml.safe_dump(raw, sort_keys=False))
+    exp = build(load_scenario(path))
+    assert np.allclose(exp.reference.start, exp.tool_position0_m)
+    assert not np.allclose(exp.reference.start, exp.q0)
+
+
 # ------------------------------------------------------------------ identification input
 
 
@@ -217,7 +326,6 @@ def test_log_sample_limit_and_negative_seed(logs, tmp_path):
         assert "--seed: expected an integer in 0 .. 2**63 - 1, got -1" in err
 
 
-@pytest.mark.xfail(strict=True, reason="the run-folder ownership of impctl identify was not ported to the rewritten identification pipeline (#13) at rebase")
 def test_identify_never_overwrites_its_input_log(logs, tmp_path):
     out = tmp_path / "id"
     code, _, err = run_cli("identify", str(logs / "good.npz"), "--out", str(out))
@@ -231,6 +339,29 @@ def test_identify_never_overwrites_its_input_log(logs, tmp_path):
     other.write_bytes((logs / "good.npz").read_bytes())
     assert run_cli("identify", str(other), "--out", str(out))[0] == 0
     assert other.is_file()
+    # the folder holds this run's files, all of them listed in its manifest, and the other log
+    manifest = json.loads((out / ".impctl-run.json").read_text())
+    present = {p.name for p in out.iterdir() if not p.name.startswith(".")}
+    assert manifest["status"] == "complete" and set(manifest["files"]) == present - {"robot_log.npz"}
+    assert {"summary.json", "model.yaml", "training_data.npz", "validation_torques.png"} <= present
+
+
+def test_identify_prints_the_fit_warnings_and_refuses_a_negative_seed(logs, tmp_path):
+    """The rewritten pipeline dropped the fit's warnings from summary.json (the CLI printed none)."""
+    from fuzz_strategies import good_log_arrays
+
+    from impctl.identification import identify_from_source
+
+    t, q, tau = good_log_arrays(100)  # 1 s at 100 Hz: too short to identify every parameter
+    short = tmp_path / "short.npz"
+    np.savez(short, t=t, q=q, tau=tau, robot=np.array("ur10"))
+    code, _, err = run_cli("identify", str(short), "--out", str(tmp_path / "o"))
+    assert code == 0, err
+    assert "impctl: warning: ill-conditioned data (" in err
+    summary = json.loads((tmp_path / "o" / "summary.json").read_text())
+    assert any(w.startswith("ill-conditioned data (") for w in summary["warnings"])
+    with pytest.raises(ImpctlError, match=r"seed: expected an integer in 0 .. 2\*\*63 - 1, got -1"):
+        identify_from_source(logs / "good.npz", tmp_path / "o2", seed=-1)  # the Python API, not only the CLI
 
 
 def test_log_cholesky_start_of_a_strongly_inconsistent_body():

@@ -247,7 +247,7 @@ def test_identified_model_presses_what_the_nominal_misses(tmp_path):
         (["controller.params.nullspace_stiffness=-1"],
          "controller.params.nullspace_stiffness: must be a finite number >= 0, got -1"),
         (["plant.perturbation.inertia_scale=-1"],
-         "plant.perturbation: perturbation inertia_scale: must be finite and >= 0, got -1.0"),
+         "plant.perturbation.inertia_scale: must be > 0 (a scale of the link inertias), got -1.0"),
         (["controller.model=perturbed", "controller.model_perturbation.mass_offset_kg=-1000"],
          "controller.model_perturbation: perturbation gives body 1 (shoulder_pan_joint) a mass of -992.222 kg; "
          "masses must stay positive"),
@@ -270,8 +270,7 @@ def test_more_bad_input_is_one_clear_message(overrides, message, capsys):
 def test_joint_reference_size_is_checked(capsys):
     ilc = str(data_dir("scenarios") / "planar2dof_ilc.yaml")
     err = cli_error(["validate", ilc, "--set", "reference.start=[0, 0, 0]", "--set", "reference.goal=[0, 0, 0]"], capsys)
-    assert err == (f"impctl: error: {ilc}: reference: a joint reference for planar_2dof needs 2 joint positions (rad), "
-                   "got dimension 3")
+    assert err == f"impctl: error: {ilc}: reference.start: a joint reference needs 2 joint positions (rad), got 3 values"
 
 
 def test_unwritable_output_is_exit_2(tmp_path, capsys):

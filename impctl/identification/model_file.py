@@ -239,10 +239,15 @@ def load_identified_model(
     path = Path(path)
     if not path.is_file():
         raise ModelError(f"identified model file {str(path)!r} does not exist")
+    # the scenario loader's YAML reader: UTF-8 only, size and alias-expansion caps, duplicate keys
+    # refused (a damaged file is one clear error, never a traceback or a silently wrong model)
+    from ..exceptions import ScenarioError
+    from ..loading import read_yaml
+
     try:
-        doc = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as exc:
-        raise ModelError(f"{path}: not valid YAML ({exc})") from None
+        doc = read_yaml(path, file=str(path))
+    except ScenarioError as exc:
+        raise ModelError(f"{path}: {exc.bare_message}") from None
     if not isinstance(doc, dict) or doc.get("format") != FORMAT:
         raise ModelError(
             f"{path}: expected an impctl identified-model file (format: {FORMAT}), "

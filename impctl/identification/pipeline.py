@@ -220,21 +220,39 @@ def identify_from_source(source: Path, out_dir: Path, *, seed: int | None = None
     ``friction``, ``excitation``, ``files`` (name → path), ``seed``, ``elapsed_s``.
     Raises ScenarioError / LogFormatError / IdentificationError with the reason.
     """
+    from ..rundir import IDENTIFY_OUTPUTS, RunDirectory
+
     t_start = time.perf_counter()
     source = Path(source)
     out_dir = Path(out_dir)
     progress = progress or _quiet
+    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**63):
+        raise ImpctlError(f"seed: expected an integer in 0 .. 2**63 - 1, got {seed!r}")
     suffix = source.suffix.lower()
+    sc = None
     if suffix in (".yaml", ".yml"):
-        summary = _from_scenario(source, out_dir, seed, overrides=overrides, progress=progress)
+        from ..loading import load_identification_scenario
+
+        sc = load_identification_scenario(source, overrides, seed=seed)
+        phases = (sc.identification.training, sc.identification.validation)
+        inputs = [source, *(Path(ph.log) for ph in phases if ph.log)]
     elif suffix in (".csv", ".npz"):
         if overrides:
             raise ImpctlError(f"{source}: --set applies to scenarios, not to a log")
-        summary = _from_log(source, out_dir, progress, max_log_samples)
+        inputs = [source]
     else:
         raise ImpctlError(f"impctl identify: expected a scenario (.yaml) or a log (.csv, .npz), got {str(source)!r}")
-    summary["elapsed_s"] = time.perf_counter() - t_start
-    atomic_write_text(out_dir / "summary.json", json.dumps(summary, indent=2, default=_json_default))
+    # the results folder is owned by this run (impctl.rundir): locked, cleared of the previous
+    # run's outputs, and never one of the inputs (DIR/training_data.npz --out DIR is refused)
+    with RunDirectory(out_dir, outputs=IDENTIFY_OUTPUTS, inputs=inputs) as rundir:
+        if sc is not None:
+            summary = _from_scenario(source, out_dir, seed, overrides=overrides, progress=progress, scenario=sc)
+        else:
+            summary = _from_log(source, out_dir, progress, max_log_samples)
+        summary["elapsed_s"] = time.perf_counter() - t_start
+        summary_path = out_dir / "summary.json"
+        atomic_write_text(summary_path, json.dumps(summary, indent=2, default=_json_default))
+        rundir.record(summary_path, *summary["files"].values())
     return summary
 
 
@@ -278,12 +296,12 @@ def _from_log(source: Path, out_dir: Path, progress, max_log_samples: int | None
 
 
 def _from_scenario(source: Path, out_dir: Path | None, seed_override: int | None, *, overrides=(),
-                   progress=_quiet, check_only: bool = False) -> dict:
+                   progress=_quiet, check_only: bool = False, scenario=None) -> dict:
     # the one scenario schema (impctl.schema) and the run scenarios' robot and plant building
     from ..build import _Where, plant_parts, robot_model
     from ..loading import load_identification_scenario
 
-    sc = load_identification_scenario(source, overrides, seed=seed_override)
+    sc = scenario if scenario is not None else load_identification_scenario(source, overrides, seed=seed_override)
     file = sc.source
     seed = sc.seed
     where = _Where(file)
@@ -582,6 +600,7 @@ def _run(
         "closed_loop": meta.get("closed_loop"),
         "nominal": meta.get("nominal"),
         "notes": list(result.notes),
+        "warnings": list(result.warnings),  # printed by the CLI (ill-conditioned data, optimiser not converged)
         "files": files,
         "seed": meta.get("seed"),
     }

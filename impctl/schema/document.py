@@ -12,12 +12,13 @@ from __future__ import annotations
 
 from typing import Any
 
-from pydantic import PrivateAttr
+from pydantic import PrivateAttr, model_validator
 
+from ..limits import check_run_samples
 from .gym_env import GymEnv
 from .identification import Identification
 from .sections import Controller, Environment, Free, Learner, Outputs, Plant, Rates, Reference, Robot, Simulation, Task
-from .types import FrozenDict, NonNegInt, Section, Str
+from .types import FrozenDict, NonNegInt, Section, Str, fail
 
 
 class _Document(Section):
@@ -69,6 +70,18 @@ class Scenario(_Document):
     simulation: Simulation
     task: Task = Task()
     gym_env: GymEnv = GymEnv()  # impctl.envs only (the Gymnasium environment); impctl run ignores it
+
+    @model_validator(mode="after")
+    def _sample_limits(self) -> Scenario:
+        # memory and work a run asks for, before anything is allocated (impctl.limits)
+        sim = self.simulation
+        held = self.learner.trials_held if self.learner is not None else 1
+        problem = check_run_samples(sim.duration_s, sim.control_dt_s, sim.physics_dt_s,
+                                    max_samples=sim.max_samples, trials_held=held)
+        if problem:
+            key, text = problem
+            raise fail(text, subpath=tuple(key.split(".")))
+        return self
 
     @property
     def is_learning(self) -> bool:

@@ -97,7 +97,7 @@ def _excitation(value: Any) -> Any:
     if not isinstance(value, Mapping):
         raise fail(f"expected a mapping with a 'kind' key ({', '.join(EXCITATION_KINDS)}), got {describe(value)}")
     kind = value.get("kind", "sum_of_cosines")
-    if kind not in EXCITATION_KINDS:
+    if not isinstance(kind, str) or kind not in EXCITATION_KINDS:
         raise fail(f"got {kind!r}; accepted: {', '.join(EXCITATION_KINDS)}", subpath=("kind",))
     return {**value, "kind": kind}
 

@@ -17,10 +17,12 @@ from typing import Annotated, Any, Literal
 
 import numpy as np
 from pydantic import BeforeValidator, Field, WithJsonSchema, field_validator, model_validator
+from pydantic_core import PydanticCustomError
 
 from .. import registry
 from ..exceptions import ImpctlError
-from ..friction import FRICTION_KINDS
+from ..friction import FRICTION_KINDS, friction_parameter_names
+from ..limits import DEFAULT_MAX_SAMPLES, check_max_samples_value
 from ..sim.integrators import INTEGRATORS
 from ..sim.simulator import check_timesteps
 from .components import REFERENCE_EXTRA_KEYS, check_component_params, reference_keywords
@@ -39,6 +41,7 @@ from .types import (
     Str,
     Vector,
     Vector3,
+    check_finite_tree,
     check_vector,
     choice,
     describe,
@@ -109,6 +112,17 @@ class Perturbation(Section):
     ] = 0.0
     inertia_scale: ScalarOrVector = 1.0
 
+    @field_validator("inertia_scale")
+    @classmethod
+    def _positive_inertia(cls, value: Any) -> Any:
+        # a zero rotational inertia leaves the mass matrix singular (NaN at the first step); a
+        # tiny positive one is caught by the mass-matrix check of impctl.build
+        values = value if isinstance(value, tuple) else (value,)
+        if not all(v > 0 for v in values):
+            got = list(values) if isinstance(value, tuple) else value
+            raise fail(f"must be > 0 (a scale of the link inertias), got {got}")
+        return value
+
 
 class Payload(Section):
     NULL_IS_EMPTY = False
@@ -122,8 +136,14 @@ def _friction(value: Any) -> Any:
     kinds = ", ".join(FRICTION_KINDS)
     if not isinstance(value, Mapping) or "kind" not in value:
         raise fail(f"expected a mapping with 'kind' ({kinds}) and its parameters")
-    if value["kind"] not in FRICTION_KINDS:
+    if not isinstance(value["kind"], str) or value["kind"] not in FRICTION_KINDS:
         raise fail(f"got {value['kind']!r}; accepted: {kinds}", subpath=("kind",))
+    accepted = friction_parameter_names(value["kind"])
+    for key in value:
+        if key != "kind" and key not in accepted:
+            raise fail(f"unknown parameter of {value['kind']!r} friction; accepted: kind, {', '.join(accepted)}"
+                       if accepted else f"unknown key; {value['kind']!r} friction has no parameters", subpath=(key,))
+    check_finite_tree(value)
     return freeze(value)
 
 
@@ -393,7 +413,7 @@ def _environment(value: Any) -> Any:
         raise fail(f"expected a mapping with a 'kind' key ({kinds}), got {describe(value)}")
     if "kind" not in value:
         raise fail(f"required key is missing; accepted: {kinds}", subpath=("kind",))
-    if value["kind"] not in ENVIRONMENT_KINDS:
+    if not isinstance(value["kind"], str) or value["kind"] not in ENVIRONMENT_KINDS:
         raise fail(f"got {value['kind']!r}; accepted: {kinds}", subpath=("kind",))
     return value
 
@@ -412,7 +432,7 @@ def _reference(value: Any) -> Any:
     if not isinstance(value, Mapping) or "kind" not in value:
         raise fail(f"expected a mapping with a 'kind' key ({kinds})")
     kind = value["kind"]
-    if kind not in known:
+    if not isinstance(kind, str) or kind not in known:
         raise fail(f"got {kind!r}; accepted: {kinds}", subpath=("kind",))
     accepted = [k.name for k in reference_keywords(kind, value)] + list(REFERENCE_EXTRA_KEYS)
     for key in value:
@@ -420,12 +440,30 @@ def _reference(value: Any) -> Any:
             raise fail(f"keys must be strings, got {describe(key)}")
         if key != "kind" and key not in accepted:
             raise fail(f"unknown key of a {kind!r} reference; accepted: kind, {', '.join(accepted)}", subpath=(key,))
+    check_finite_tree(value)
+    for key in CURRENT_KEYS:
+        if key in value and value[key] != "current":
+            # a position (rad or m): 'current' (the initial configuration or tool position), a
+            # list of numbers, or one number; its size is checked against the robot in impctl.build
+            try:
+                check_vector(value[key], allow_scalar=True)
+            except PydanticCustomError:
+                raise fail(f"expected 'current' or a list of numbers, got {describe(value[key])}",
+                           subpath=(key,)) from None
     if "offset" in value:
         if "goal" in value:
             raise fail("give either goal or offset, not both", subpath=("offset",))
         if "start" not in value:
             raise fail("needs reference.start (a position or 'current')", subpath=("offset",))
+        try:
+            check_vector(value["offset"], allow_scalar=True)
+        except PydanticCustomError:
+            raise fail(f"expected a list of numbers, got {describe(value['offset'])}", subpath=("offset",)) from None
     return freeze(value)
+
+
+CURRENT_KEYS = ("start", "q0", "position")
+"""Reference keys that may be ``current`` (the initial tool position or configuration)."""
 
 
 Reference = Annotated[
@@ -505,10 +543,33 @@ class Learner(Section):
     @model_validator(mode="after")
     def _params(self) -> Learner:
         check_component_params("learner", self.type, self.params)
+        metric = self.stop.metric
+        declared = getattr(registry.lookup("learner", self.type), "metric_names", None)
+        if metric is not None and declared is not None:
+            # the runner's standard metrics and the learner's own (a learner that declares none is
+            # checked after its first trial, impctl.learning.runner)
+            from ..metrics import TRIAL_METRIC_NAMES
+
+            accepted = [*TRIAL_METRIC_NAMES, *(n for n in declared if n not in TRIAL_METRIC_NAMES)]
+            if metric not in accepted:
+                raise fail(f"unknown metric {metric!r}; accepted: {', '.join(accepted)}", subpath=("stop", "metric"))
         return self
+
+    @property
+    def trials_held(self) -> int:
+        """Trial trajectories held in memory at once: every trial (``keep_trials: all``), or the first,
+        best by the stop metric, best by the learner and latest, plus the one being simulated."""
+        return self.trials if self.keep_trials == "all" else min(self.trials, 5)
 
 
 # --- simulation, task, outputs ---------------------------------------------------------------------
+def _max_samples(value: Any) -> Any:
+    problem = check_max_samples_value(value)
+    if problem:
+        raise fail(problem)
+    return value
+
+
 class Rates(Section):
     """Integration and control periods (s) and the integrator."""
 
@@ -534,6 +595,9 @@ class Simulation(Rates):
     NULL_IS_EMPTY = False
     duration_s: PositiveFloat
     friction_integration: choice(("implicit", "explicit")) = "implicit"  # type: ignore[valid-type]
+    max_samples: Annotated[int, BeforeValidator(_max_samples), WithJsonSchema({"type": "integer", "minimum": 1})] = (
+        DEFAULT_MAX_SAMPLES
+    )
 
     @model_validator(mode="after")
     def _duration(self) -> Simulation:

@@ -120,6 +120,7 @@ def _free_mapping(value: Any) -> Any:
     for key in value:
         if not isinstance(key, str):
             raise fail(f"keys must be strings, got {describe(key)}")
+    check_finite_tree(value)
     return freeze(value)
 
 
@@ -140,6 +141,39 @@ def _number(value: Any, *, integer: bool = False) -> Any:
     if not integer and not math.isfinite(value):
         raise fail(f"expected a finite number, got {value}")
     return value
+
+
+def non_finite_path(value: Any, path: tuple[str | int, ...] = ()) -> tuple[tuple[str | int, ...], float] | None:
+    """The key path (below ``value``) and value of the first NaN or ±inf number in a free-form tree
+    (mappings, lists, numbers), or None when every number in it is finite.
+
+    No key of a scenario accepts a non-finite number: a limit that may be absent is ``null``
+    (e.g. ``plant.actuator_bandwidth_hz: null`` is an ideal actuator), never ``.inf``. The typed
+    keys refuse them in :data:`Float` and :func:`check_vector`; the free-form parts (component
+    ``params``, ``reference``, ``friction``) are walked with this function.
+    """
+    if isinstance(value, float) and not math.isfinite(value):
+        return path, value
+    if isinstance(value, Mapping):
+        items: Any = value.items()
+    elif isinstance(value, (list, tuple)):
+        items = enumerate(value)
+    else:
+        return None
+    for key, item in items:
+        found = non_finite_path(item, (*path, key))
+        if found is not None:
+            return found
+    return None
+
+
+def check_finite_tree(value: Any, prefix: Sequence[str | int] = ()) -> None:
+    """Raise a schema error at the first non-finite number of a free-form tree (see :func:`non_finite_path`)."""
+    found = non_finite_path(value)
+    if found is not None:
+        where, bad = found
+        raise fail(f"expected a finite number, got {bad}; no key accepts NaN or infinity (null where a "
+                   "limit may be absent)", subpath=(*prefix, *where))
 
 
 Float = Annotated[float, BeforeValidator(_number), Strict(), AllowInfNan(False)]
