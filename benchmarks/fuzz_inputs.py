@@ -274,7 +274,8 @@ def view_case(sig, work: Path, results: Path) -> list[str]:
     line = proc.stdout.readline()
     if not line.startswith("viewer: "):
         proc.kill()
-        return [f"viewer did not start: {line!r}"]
+        _, err = proc.communicate()
+        return [f"viewer did not start: {line!r} {err.strip()[-300:]!r}"]
     children = subprocess.run(["pgrep", "-P", str(proc.pid)], capture_output=True, text=True).stdout.split()
     proc.send_signal(sig)
     try:
@@ -360,8 +361,12 @@ def main() -> int:
             run = run_forked(["run", str(d / "s.yaml"), "--out", str(d / "out"), "--no-viewer",
                               "--set", "simulation.duration_s=0.2", "--set", "outputs.plots=false"], d, 120)
             problems += ["run: " + p for p in ([] if not run["hang"] else ["hang"])]
-            problems += ["run: " + p for p in check_outcome(run["code"], run["stderr"], Case("run", "", {}, ["run"]))]
-            if run["code"] == 0:
+            # exit 1 is a run that ran and did not succeed (failed, diverged): a clean outcome
+            problems += ["run: " + p for p in check_outcome(run["code"], run["stderr"], Case("run", "", {}, ["run"]))
+                         if p != "exit 1"]
+            if run["code"] != 0 and any(p.startswith("run: ") for p in problems):
+                res = {**res, "code": run["code"], "stderr": run["stderr"]}  # the example shows the run
+            if run["code"] in (0, 1):
                 problems += ["run: " + p for p in consistent_folder(d / "out")]
             counts["runs"] += 1
         if case.argv[0] == "identify" and res["code"] == 0 and not problems:
