@@ -316,20 +316,27 @@ def _cmd_atlas(args) -> int:
         for name, entry in methods().items():
             print(f"  {name:10s} {entry['title']}")
         return EXIT_OK
-    method_entry(args.method)
-    out = Path(args.out) if args.out else Path("results") / f"atlas_{args.method}"
+    names = list(methods()) if args.method == "all" else [args.method]
+    for name in names:
+        method_entry(name)
+    if args.out and len(names) > 1:
+        outs = {name: Path(args.out) / f"atlas_{name}" for name in names}
+    else:
+        outs = {name: Path(args.out) if args.out else Path("results") / f"atlas_{name}" for name in names}
     engine: DaskEngine | LocalEngine = (DaskEngine(args.scheduler) if args.engine == "dask"
                                         else LocalEngine(args.workers))
     try:
-        run_atlas(args.method, out, engine, seeds=args.seeds, stream=sys.stderr,
-                  make_progress=lambda total, done: SweepProgress(total, done))
+        for name in names:
+            run_atlas(name, outs[name], engine, seeds=args.seeds, stream=sys.stderr,
+                      make_progress=lambda total, done: SweepProgress(total, done),
+                      figures_dir=Path(args.figures) if args.figures else None)
+            print(f"atlas: {outs[name]}/index.html")
     except KeyboardInterrupt:
         print("interrupted: finished variants are kept; run the same command again to resume", file=sys.stderr)
         return 130
     finally:
         if hasattr(engine, "close"):
             engine.close()
-    print(f"atlas: {out}/index.html")
     return EXIT_OK
 
 
@@ -422,10 +429,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_sweep)
     p = sub.add_parser("atlas", help="map a method's operating envelope against its baseline (heat maps)",
                        description="Run the robustness atlas of METHOD (an entry of impctl/atlas/methods.yaml; "
-                       "'list' lists them): one sweep per map and side (method, baseline), heat maps of the "
+                       "'list' lists them, 'all' runs every entry): one sweep per map and side (method, baseline), heat maps of the "
                        "success rate and the headline metric, DIR/*.png and DIR/index.html. Resumable.")
-    p.add_argument("method", help="atlas entry (roveda, li_ge, duan, ...) or 'list'")
-    p.add_argument("--out", metavar="DIR", help="atlas directory (default results/atlas_<method>)")
+    p.add_argument("method", help="atlas entry (roveda, li_ge, duan, jung_hsia, huang_chien, ...), 'all' "
+                   "(every entry, one after the other) or 'list'")
+    p.add_argument("--out", metavar="DIR", help="atlas directory (default results/atlas_<method>; "
+                   "with 'all': DIR/atlas_<method> per entry)")
+    p.add_argument("--figures", metavar="DIR", help="also write each map's PNG as DIR/<method>_map<N>.png "
+                   "(the README's figures: --figures docs/atlas)")
     p.add_argument("--seeds", type=int, metavar="N", help="seeds per cell (default: the entry's, else 1)")
     p.add_argument("--engine", choices=("local", "dask"), default="local", help="as for impctl sweep")
     p.add_argument("--workers", type=int, metavar="N", help="local engine: processes (default: the cores)")

@@ -51,9 +51,11 @@ def trial_metrics(traj: Trajectory, task: dict, torque_limit_nm: np.ndarray | No
         desired = own if own is not None else traj.desired_position
         track = M.position_tracking(desired, traj.tool_position)
         out["position_error_rms_m"], out["position_error_max_m"] = track["rms"], track["max"]
+        out["position_error_rms_final_m"] = track["rms_final"]  # the last quarter of the trial
     else:
         track = M.position_tracking(traj.desired_position, traj.q)
         out["joint_error_rms_rad"], out["joint_error_max_rad"] = track["rms"], track["max"]
+        out["joint_error_rms_final_rad"] = track["rms_final"]
     out["torque_total_variation_nm"] = M.torque_total_variation(traj.tau)
     if traj.metadata.get("controller_parameters"):
         out["controller"] = traj.metadata["controller_parameters"]

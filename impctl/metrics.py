@@ -51,6 +51,8 @@ TRIAL_METRIC_NAMES = (
     "position_error_max_m",
     "joint_error_rms_rad",
     "joint_error_max_rad",
+    "position_error_rms_final_m",
+    "joint_error_rms_final_rad",
     "torque_total_variation_nm",
     "saturation_fraction",
     "force_max_n",
@@ -142,7 +144,10 @@ def position_tracking(desired: Any, actual: Any) -> dict[str, float]:
         actual: x, same shape as ``desired``.
 
     Returns:
-        ``{"rms": sqrt(mean_k e_k²), "max": max_k e_k}`` in m (Cartesian) or rad (joint).
+        ``{"rms": sqrt(mean_k e_k²), "max": max_k e_k, "rms_final": the RMS over the last quarter
+        of the samples}`` in m (Cartesian) or rad (joint). ``rms_final`` is the steady-state
+        figure of a controller that adapts or learns during the trial (its early error is the
+        transient it learns from).
     """
     owner = "position_tracking"
     xd = _signal_2d(owner, "desired", desired)
@@ -154,7 +159,9 @@ def position_tracking(desired: Any, actual: Any) -> dict[str, float]:
             f"{owner}: desired and actual must have the same shape (N, d), got {xd.shape} and {x.shape}"
         )
     err = np.linalg.norm(xd - x, axis=1)
-    return {"rms": float(np.sqrt(np.mean(err * err))), "max": float(np.max(err))}
+    tail = err[(3 * len(err)) // 4:]
+    return {"rms": float(np.sqrt(np.mean(err * err))), "max": float(np.max(err)),
+            "rms_final": float(np.sqrt(np.mean(tail * tail)))}
 
 
 def force_rms_error(t: Any, force: Any, force_desired: Any, t_start: float = 0.0) -> float:

@@ -8,7 +8,8 @@ Trial statuses (``summary.json`` → ``trials[i].status`` and ``reason``):
               learner: P(k) > ratio × min P; the reason names the rule).
 ``failed``    the trial ran to its end but met a task failure condition (:class:`FailureLimits`):
               lost contact in a force task, a force above the stated limit, actuators saturated
-              over more than the stated fraction of the samples, a tracking error above the bound.
+              over more than the stated fraction of the samples, a tracking error above the bound
+              (its maximum, or its RMS over the last quarter of the trial).
 
 Run statuses (``summary.json`` → ``status`` and ``status_reason``):
 
@@ -49,6 +50,9 @@ class FailureLimits:
         at the actuator limit (checked when the plant has torque limits).
     position_error_max_m / joint_error_max_rad: bound on the tracking error's maximum (Cartesian
         references: tool position error, m; joint references: ‖q_d − q‖, rad).
+    position_error_rms_final_max_m / joint_error_rms_final_max_rad: bound on the tracking error's
+        RMS over the last quarter of the trial (the steady state of an adapting controller, whose
+        reference may start away from the tool; the metric ``position_error_rms_final_m``).
     """
 
     force_max_n: float | None = None
@@ -56,6 +60,8 @@ class FailureLimits:
     saturation_fraction_max: float | None = 0.05
     position_error_max_m: float | None = None
     joint_error_max_rad: float | None = None
+    position_error_rms_final_max_m: float | None = None
+    joint_error_rms_final_max_rad: float | None = None
 
     @classmethod
     def from_task(cls, task: dict) -> FailureLimits:
@@ -112,6 +118,12 @@ def assess_trial(traj: Trajectory, metrics: dict, limits: FailureLimits, task: d
     err = metrics.get(key)
     if bound is not None and err is not None and not err <= bound:
         reasons.append(f"tracking error {err:.4g} {unit} above the bound {bound:g} {unit}")
+    cart = traj.reference_space == "cartesian"
+    bound = limits.position_error_rms_final_max_m if cart else limits.joint_error_rms_final_max_rad
+    err = metrics.get("position_error_rms_final_m" if cart else "joint_error_rms_final_rad")
+    if bound is not None and err is not None and not err <= bound:
+        reasons.append(f"final tracking error (RMS, last quarter of the trial) {err:.4g} {unit} "
+                       f"above the bound {bound:g} {unit}")
     if limits.force_max_n is not None or limits.contact_loss_max_s is not None:
         axis = np.asarray(task.get("force_axis", (0.0, 0.0, 1.0)), dtype=float)
         axis = axis / np.linalg.norm(axis)

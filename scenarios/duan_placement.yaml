@@ -36,6 +36,16 @@ controller:
       target_spread_m: 0.001   # the teacher's final points scatter by 1 mm
     hidden_nodes: 150
     stabilization: constrained_clf
+task:
+  failure:
+    # Tracking bound of the placement (a failure condition, impctl/outcome.py): the tool may not
+    # leave its learned path x_d by more than 20 mm anywhere. Chosen from the task: the ball
+    # (tennis ball, ITF diameter 65.4-68.6 mm, radius ~33 mm) is carried 6 cm above the target and
+    # set down on it (impctl/duan/demonstrations.py placement_teacher, lift_m = 0.06). 20 mm is a
+    # third of that clearance and ~0.6 of the ball's radius: further off, the ball is set down
+    # visibly off its spot or meets the surface before the target. (The paper's own figure, 1.86 mm
+    # mean final-point error of the learned generator, is about the path, not its execution.)
+    position_error_max_m: 0.02
 simulation:
   duration_s: 10.0
   physics_dt_s: 0.001

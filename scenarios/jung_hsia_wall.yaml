@@ -72,6 +72,9 @@ task:
   force_target_n: 20.0
   force_axis: [-1.0, 0.0, 0.0]            # the measured force on the robot is along -x
   contact_threshold_n: 2.0
+  failure:                                # the task's failure conditions (impctl/outcome.py), chosen:
+    force_max_n: 60.0                     # 3 f_d: a tool pressing at three times its commanded force fails the task
+    contact_loss_max_s: 0.1               # the tool drawing on the wall may not lift off it for more than 0.1 s
 simulation:
   duration_s: 15.0                      # the benchmark runs 30 s
   physics_dt_s: 0.001

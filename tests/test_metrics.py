@@ -40,7 +40,10 @@ def test_position_tracking() -> None:
     desired = np.zeros((3, 2))
     actual = np.array([[3.0, 4.0], [0.0, 0.0], [1.0, 0.0]])  # error norms 5, 0, 1
     out = metrics.position_tracking(desired, actual)
-    assert out == {"rms": pytest.approx(math.sqrt(26.0 / 3.0), rel=1e-15), "max": 5.0}
+    # rms_final: the last quarter of the samples (here the last one, error 1)
+    assert out == {"rms": pytest.approx(math.sqrt(26.0 / 3.0), rel=1e-15), "max": 5.0, "rms_final": 1.0}
+    eight = metrics.position_tracking(np.zeros(8), [9.0, 9.0, 9.0, 9.0, 9.0, 9.0, 3.0, 4.0])
+    assert eight["rms_final"] == pytest.approx(math.sqrt(12.5))
     assert isinstance(out["rms"], float) and isinstance(out["max"], float)
     one_axis = metrics.position_tracking([1.0, 2.0], [1.0, 0.0])
     assert one_axis["max"] == 2.0 and one_axis["rms"] == pytest.approx(math.sqrt(2.0))

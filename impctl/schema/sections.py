@@ -623,6 +623,8 @@ class Failure(Section):
     saturation_fraction_max: NonNegFloat | None = 0.05
     position_error_max_m: NonNegFloat | None = None
     joint_error_max_rad: NonNegFloat | None = None
+    position_error_rms_final_max_m: NonNegFloat | None = None
+    joint_error_rms_final_max_rad: NonNegFloat | None = None
 
     @model_validator(mode="after")
     def _fraction(self) -> Failure:

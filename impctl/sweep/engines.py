@@ -20,6 +20,11 @@ def _worker_init() -> None:
     # Ctrl-C is the parent's to handle (it cancels and keeps what finished); one BLAS thread per
     # worker process (small matrices; threads only thrash when the pool already fills the cores)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    # a forked worker inherits the CLI's SIGTERM/SIGHUP → KeyboardInterrupt handler; the pool's
+    # cancel() terminates idle workers, which must then end quietly (no traceback on the console)
+    for sig in (signal.SIGTERM, getattr(signal, "SIGHUP", None)):
+        if sig is not None:
+            signal.signal(sig, signal.SIG_DFL)
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     import impctl.experiment  # noqa: F401  (pay the import once per worker, not per variant)
