@@ -37,6 +37,7 @@ SHORT = {
     "jung_hsia_wall": ["simulation.duration_s=2"],
     "huang_chien_contact": ["simulation.duration_s=1"],  # 60 s of FAT adaptation: benchmarks/
     "huang_chien_free": ["simulation.duration_s=1"],
+    "huang_chien_known_free": ["simulation.duration_s=1"],
     "huang_chien_ur10": ["simulation.duration_s=0.5"],  # 0.25 ms physics steps (stiff wrist springs)
     "huang_chien_ur10_rigid": ["simulation.duration_s=0.5"],
     "li_ge_baseline_contact": LEARNING,

@@ -136,13 +136,14 @@ def atlas_figure(title: str, mp: dict, panels: list[tuple[str, np.ndarray, np.nd
     for j, (label, success, value) in enumerate(panels):
         for i, (data, cmap, nrm, fmt, name) in enumerate((
                 (success, "RdYlGn", Normalize(0, 1), "{:.0%}", "success (status ok)"),
-                (value, "viridis_r", norm, "{:.3g}", metric_label))):
+                (value, "viridis_r", norm, "{:.3g}", metric_label + " (*: no seed ok)"))):
             ax = axs[i, j]
             im = ax.imshow(np.ma.masked_invalid(data), origin="lower", cmap=cmap, norm=nrm, aspect="auto")
             for iy in range(len(ys)):
                 for ix in range(len(xs)):
                     d = data[iy, ix]
-                    ax.text(ix, iy, "—" if not np.isfinite(d) else fmt.format(d), ha="center", va="center",
+                    mark = "*" if i == 1 and success[iy, ix] == 0 else ""  # the value of failed runs
+                    ax.text(ix, iy, "—" if not np.isfinite(d) else fmt.format(d) + mark, ha="center", va="center",
                             fontsize=9, color="black" if i == 0 or not np.isfinite(d) else "white")
             ax.set_xticks(range(len(xs)), [_tick(v) for v in mp["x"].get("ticks", xs)])
             ax.set_yticks(range(len(ys)), [_tick(v) for v in mp["y"].get("ticks", ys)])
@@ -237,7 +238,8 @@ def run_atlas(name: str, out_dir: Path, engine, *, seeds: int | None = None, mak
             f"<p>Success: share of {n_seeds} seed(s) per cell whose run status is <code>ok</code> "
             "(impctl.outcome: no failure condition met, the learner's exit condition met). Headline: "
             f"{html.escape(entry['headline']['label'])} (<code>{html.escape(metric)}</code>, median over "
-            "the seeds). Baseline: " + html.escape(entry["baseline"]["label"]) + ".</p>"
+            "the seeds; marked * in the figures where no seed is ok: a failed run's figure, and a diverged "
+            "run's covers only what it simulated). Baseline: " + html.escape(entry["baseline"]["label"]) + ".</p>"
             + "".join(sections) + "</body></html>\n")
     atomic_write_text(out_dir / "index.html", page)
     return result
