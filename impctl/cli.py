@@ -429,8 +429,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_sweep)
     p = sub.add_parser("atlas", help="map a method's operating envelope against its baseline (heat maps)",
                        description="Run the robustness atlas of METHOD (an entry of impctl/atlas/methods.yaml; "
-                       "'list' lists them, 'all' runs every entry): one sweep per map and side (method, baseline), heat maps of the "
-                       "success rate and the headline metric, DIR/*.png and DIR/index.html. Resumable.")
+                       "'list' lists them, 'all' runs every entry): one sweep per map and side (method, "
+                       "baseline), heat maps of the success rate and the headline metric, DIR/*.png and "
+                       "DIR/index.html. Resumable.")
     p.add_argument("method", help="atlas entry (roveda, li_ge, duan, jung_hsia, huang_chien, ...), 'all' "
                    "(every entry, one after the other) or 'list'")
     p.add_argument("--out", metavar="DIR", help="atlas directory (default results/atlas_<method>; "

@@ -95,8 +95,9 @@ def texts_outside(fig) -> list[str]:
 
 def _fit_texts(fig, wrapped: list[tuple], max_rounds: int = 6) -> None:
     """Re-wrap titles and axis labels (``wrapped``: (text artist, full text, width in
-    characters, the bounding box it must fit or None for the figure)) narrower until every one lies inside the figure and inside its own axes'
-    column (a panel title wider than its panel would run into the neighbour or off the edge)."""
+    characters, the bounding box it must fit or None for the figure)) narrower until every one
+    lies inside the figure and inside its own axes' column (a panel title wider than its panel
+    would run into the neighbour or off the edge)."""
     renderer = fig.canvas.get_renderer()
     for _ in range(max_rounds):
         fig.draw(renderer)
