@@ -168,17 +168,18 @@ _JOB: dict = {}  # what forked workers render: set before the pool forks, read b
 
 def parallel_workers(n_figures: int) -> int:
     """How many worker processes may render ``n_figures`` figures: 0 (render here) unless this
-    is a single-threaded process that may fork (the CLI; never a daemonic pool worker, e.g. a
-    sweep's, nor a process with other threads, e.g. a Jupyter kernel, where fork is unsafe)
-    on a machine with more than one core; then up to one per core (at most 4)."""
+    is a single-threaded process that may fork (the CLI; never a worker of a process pool, e.g. a
+    sweep's, which would multiply the processes, nor a process with other threads, e.g. a
+    Jupyter kernel, where fork is unsafe) on a machine with more than one core; then up to one
+    per core (at most 4)."""
     import multiprocessing
     import os
     import threading
 
     if n_figures < 2 or "fork" not in multiprocessing.get_all_start_methods():
         return 0
-    if threading.active_count() > 1 or multiprocessing.current_process().daemon:
-        return 0
+    if threading.active_count() > 1 or multiprocessing.parent_process() is not None:
+        return 0  # threads (fork is unsafe), or a worker of a pool already (a sweep's): no more processes
     try:
         cores = len(os.sched_getaffinity(0))
     except AttributeError:  # not Linux
