@@ -103,7 +103,8 @@ def _scenario_problems(code: int, err: str, case: Case, desc: str) -> list[str]:
         elif case.must_refuse:
             if " renamed to " in desc or desc.endswith("zz_unknown_key added"):
                 new = "zz_unknown_key" if desc.endswith("added") else desc.rsplit(" renamed to ", 1)[1].strip("'\"")
-                if key.rsplit(".", 1)[-1] != new:
+                # the unknown key, or the required key it was renamed from (now missing)
+                if key.rsplit(".", 1)[-1] != new and not (" renamed to " in desc and key == case.mutated_key):
                     problems.append(f"names {key!r}, not the unknown key {new!r}")
             elif not related(key, case.mutated_key or ""):
                 problems.append(f"names {key!r}, not the mutated {case.mutated_key!r}")
@@ -138,7 +139,8 @@ def test_mutated_scenarios_run_or_refuse_cleanly(tmp_path, name, data):
     body = yaml.safe_dump(tree, sort_keys=False, allow_unicode=True).encode()
     argv = ["run", "{dir}/s.yaml", "--out", "{dir}/out", "--no-viewer",
             "--set", "simulation.duration_s=0.05", "--set", "outputs.plots=false"]
-    case = Case("run", f"{name}: {desc}", {"s.yaml": body}, argv, must_refuse, key)
+    overridden = key.startswith(("simulation.duration_s", "outputs.plots", "learner.trials"))  # set above
+    case = Case("run", f"{name}: {desc}", {"s.yaml": body}, argv, must_refuse and not overridden, key)
     code, err = run_case(tmp_path, case.files, case.argv)
     problems = [p for p in check_outcome(code, err, case) if p != "exit 1"]
     assert not problems, (case.description, code, err[-3000:])

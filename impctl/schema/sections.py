@@ -134,8 +134,10 @@ class Payload(Section):
 
 def _friction(value: Any) -> Any:
     kinds = ", ".join(FRICTION_KINDS)
-    if not isinstance(value, Mapping) or "kind" not in value:
-        raise fail(f"expected a mapping with 'kind' ({kinds}) and its parameters")
+    if not isinstance(value, Mapping):
+        raise fail(f"expected a mapping with 'kind' ({kinds}) and its parameters, got {describe(value)}")
+    if "kind" not in value:
+        raise fail(f"required key is missing; accepted: {kinds}", subpath=("kind",))
     if not isinstance(value["kind"], str) or value["kind"] not in FRICTION_KINDS:
         raise fail(f"got {value['kind']!r}; accepted: {kinds}", subpath=("kind",))
     accepted = friction_parameter_names(value["kind"])
@@ -429,8 +431,10 @@ Environment = Annotated[EnvironmentKinds, BeforeValidator(_environment)]
 def _reference(value: Any) -> Any:
     known = registry.names("reference")
     kinds = ", ".join(known)
-    if not isinstance(value, Mapping) or "kind" not in value:
-        raise fail(f"expected a mapping with a 'kind' key ({kinds})")
+    if not isinstance(value, Mapping):
+        raise fail(f"expected a mapping with a 'kind' key ({kinds}), got {describe(value)}")
+    if "kind" not in value:
+        raise fail(f"required key is missing; accepted: {kinds}", subpath=("kind",))
     kind = value["kind"]
     if not isinstance(kind, str) or kind not in known:
         raise fail(f"got {kind!r}; accepted: {kinds}", subpath=("kind",))
