@@ -87,6 +87,21 @@ def check_log_samples(n_samples: float, where: str, *, max_samples: int = DEFAUL
         )
 
 
+def data_set_samples_problem(duration_s: float, sample_rate_hz: float, *,
+                             max_samples: int = DEFAULT_MAX_LOG_SAMPLES) -> str | None:
+    """None when an identification phase of ``duration_s`` sampled at ``sample_rate_hz`` fits the
+    per-data-set limit, else the message (for the phase's ``duration_s`` key)."""
+    n = duration_s * sample_rate_hz
+    n = n if math.isfinite(n) else math.inf
+    if n > max_samples:
+        return (
+            f"{duration_s:g} s at {sample_rate_hz:g} Hz is {n:.3g} samples, above the limit of {max_samples:,} "
+            "samples per identification data set (≈ 3.7 kB each in the regressor, impctl.limits); "
+            "shorten the phase or lower identification.data.sample_rate_hz"
+        )
+    return None
+
+
 def check_max_samples_value(value) -> str | None:
     """None when ``value`` is a usable ``simulation.max_samples`` (an integer ≥ 1), else a message."""
     if isinstance(value, bool) or not isinstance(value, int) or value < 1:

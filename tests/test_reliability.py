@@ -82,6 +82,23 @@ def test_learning_runs_count_the_trials_they_keep_in_memory():
     assert code == 0, err
 
 
+@pytest.mark.parametrize(
+    "override, message",
+    [
+        # was a MemoryError at data generation (1e9 s), a ValueError traceback (1e308 s), a hang (1 ns step)
+        ("identification.training.duration_s=1.0e+9",
+         "identification.training.duration_s: 1e+09 s at control_dt_s 0.001 s is 1e+12 samples"),
+        ("identification.validation.duration_s=1.0e+308", "identification.validation.duration_s: 1e+308 s at "),
+        ("simulation.physics_dt_s=1.0e-9", "simulation.physics_dt_s: 60 s at physics_dt_s 1e-09 s is 6e+10 physics"),
+        ("identification.data.sample_rate_hz=1.0e+9",
+         "identification.training.duration_s: 60 s at 1e+09 Hz is 6e+10 samples, above the limit of 200,000"),
+    ],
+)
+def test_identification_phases_are_bounded_at_validation(override, message):
+    for cmd in ("validate", "identify"):  # identify refuses before generating any data
+        assert message in refused(cmd, "ur10_identification", "--set", override)
+
+
 # ------------------------------------------------------------------ wrong accepts
 
 

@@ -14,7 +14,7 @@ from typing import Any
 
 from pydantic import PrivateAttr, model_validator
 
-from ..limits import check_run_samples
+from ..limits import check_run_samples, data_set_samples_problem
 from .gym_env import GymEnv
 from .identification import Identification
 from .sections import Controller, Environment, Free, Learner, Outputs, Plant, Rates, Reference, Robot, Simulation, Task
@@ -99,6 +99,28 @@ class IdentificationScenario(_Document):
 
     simulation: Rates = Rates()
     identification: Identification
+
+    @model_validator(mode="after")
+    def _sample_limits(self) -> IdentificationScenario:
+        # each generated phase, before anything is allocated (impctl.limits): the closed-loop run's
+        # samples and physics steps, and the data set (at the data rate, and at the 100 Hz of the
+        # excitation check that impctl.identification runs on every generated phase)
+        sim, data = self.simulation, self.identification.data
+        for name in ("training", "validation"):
+            phase = getattr(self.identification, name)
+            if phase.log:
+                continue  # a log's size is checked when it is read (impctl identify --max-log-samples)
+            if data.source == "closed_loop":
+                problem = check_run_samples(phase.duration_s, sim.control_dt_s, sim.physics_dt_s,
+                                            max_samples=sim.max_samples)
+                if problem:
+                    key, text = problem
+                    path = ("identification", name, "duration_s") if key.endswith("duration_s") else key.split(".")
+                    raise fail(text, subpath=tuple(path))
+            text = data_set_samples_problem(phase.duration_s, max(data.sample_rate_hz, 100.0))
+            if text:
+                raise fail(text, subpath=("identification", name, "duration_s"))
+        return self
 
 
 __all__ = ["FrozenDict", "IdentificationScenario", "Scenario"]

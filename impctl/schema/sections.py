@@ -581,6 +581,10 @@ class Rates(Section):
     control_dt_s: PositiveFloat = 0.001
     integrator: choice(tuple(INTEGRATORS)) = "semi_implicit_euler"  # type: ignore[valid-type]
     velocity_bound_radps: PositiveFloat = 100.0
+    max_samples: Annotated[int, BeforeValidator(_max_samples), WithJsonSchema({"type": "integer", "minimum": 1})] = (
+        DEFAULT_MAX_SAMPLES
+    )
+    """Control samples one run may hold in memory (impctl.limits); raise it if the machine has the memory."""
 
     @model_validator(mode="after")
     def _rates(self) -> Rates:
@@ -599,9 +603,6 @@ class Simulation(Rates):
     NULL_IS_EMPTY = False
     duration_s: PositiveFloat
     friction_integration: choice(("implicit", "explicit")) = "implicit"  # type: ignore[valid-type]
-    max_samples: Annotated[int, BeforeValidator(_max_samples), WithJsonSchema({"type": "integer", "minimum": 1})] = (
-        DEFAULT_MAX_SAMPLES
-    )
 
     @model_validator(mode="after")
     def _duration(self) -> Simulation:
