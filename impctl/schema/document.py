@@ -117,9 +117,9 @@ class IdentificationScenario(_Document):
                     key, text = problem
                     path = ("identification", name, "duration_s") if key.endswith("duration_s") else key.split(".")
                     raise fail(text, subpath=tuple(path))
-            text = data_set_samples_problem(phase.duration_s, max(data.sample_rate_hz, 100.0))
-            if text:
-                raise fail(text, subpath=("identification", name, "duration_s"))
+            too_many = data_set_samples_problem(phase.duration_s, max(data.sample_rate_hz, 100.0))
+            if too_many:
+                raise fail(too_many, subpath=("identification", name, "duration_s"))
         return self
 
 
