@@ -65,6 +65,9 @@ simulation:
   duration_s: 27.2
   physics_dt_s: 0.001
   control_dt_s: 0.001
+  integrator: semi_implicit_euler    # the force pulses (steps of the external force) leave both integrators first
+                                     # order: tool path within 1.6e-4 m of RK4 at h/8 over trial 1 (RK4: 2.7e-4 m),
+                                     # benchmarks/integrator_choice.py
 outputs:
   plots: true
   viewer: true

@@ -50,6 +50,8 @@ simulation:
   duration_s: 10.0
   physics_dt_s: 0.001
   control_dt_s: 0.001
+  integrator: rk4    # tool path within 1e-13 m vs RK4 at h/8 over trial 1, benchmarks/integrator_choice.py
+                     # (semi-implicit Euler: 1.2e-4 m)
 outputs:
   plots: true
   viewer: true

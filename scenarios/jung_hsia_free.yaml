@@ -56,6 +56,8 @@ simulation:
   duration_s: 20.0                      # the benchmark runs 60 s (--set simulation.duration_s=60)
   physics_dt_s: 0.001
   control_dt_s: 0.001
+  integrator: rk4    # tool path within 1.9e-8 m vs RK4 at h/8 over trial 1, benchmarks/integrator_choice.py
+                     # (semi-implicit Euler: 1.5e-5 m)
 outputs:
   plots: true
   viewer: true

@@ -71,6 +71,8 @@ simulation:
   duration_s: 10.0                      # the benchmark runs 20 s
   physics_dt_s: 0.001
   control_dt_s: 0.001
+  integrator: rk4    # force RMS error within 8e-5 (relative) vs RK4 at h/8 over trial 1,
+                     # benchmarks/integrator_choice.py (semi-implicit Euler: 7.8e-3)
 outputs:
   plots: true
   viewer: true

@@ -72,6 +72,8 @@ simulation:
   duration_s: 20.0                      # the benchmark runs 60 s (--set simulation.duration_s=60)
   physics_dt_s: 0.001
   control_dt_s: 0.001
+  integrator: rk4    # tool path within 1.2e-4 m vs RK4 at h/8 over trial 1, benchmarks/integrator_choice.py
+                     # (semi-implicit Euler: 3.6e-4 m)
 outputs:
   plots: true
   viewer: true

@@ -79,6 +79,8 @@ simulation:
   duration_s: 15.0                      # the benchmark runs 30 s
   physics_dt_s: 0.001
   control_dt_s: 0.001
+  integrator: rk4    # tool path within 1.7e-8 m vs RK4 at h/8 over trial 1, benchmarks/integrator_choice.py
+                     # (semi-implicit Euler: 2.8e-5 m)
 outputs:
   plots: true
   viewer: true

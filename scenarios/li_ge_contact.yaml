@@ -90,6 +90,8 @@ simulation:
   duration_s: 1.0                     # t_f
   physics_dt_s: 0.001
   control_dt_s: 0.001
+  integrator: rk4    # tool path within 7e-14 m vs RK4 at h/8 over trial 1, benchmarks/integrator_choice.py
+                     # (semi-implicit Euler: 7.7e-5 m)
 outputs:
   plots: true
   viewer: true

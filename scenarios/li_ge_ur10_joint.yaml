@@ -65,6 +65,8 @@ simulation:
   duration_s: 1.2
   physics_dt_s: 0.001
   control_dt_s: 0.001
+  integrator: rk4    # joints within 9e-13 rad vs RK4 at h/8 over trial 1, benchmarks/integrator_choice.py
+                     # (semi-implicit Euler: 2.6e-4 rad)
 outputs:
   plots: true
   viewer: true

@@ -44,7 +44,8 @@ simulation:
   duration_s: 3.0
   physics_dt_s: 0.001
   control_dt_s: 0.001
-  integrator: semi_implicit_euler
+  integrator: rk4    # tool path within 2.0e-6 m vs RK4 at h/8 over trial 1, benchmarks/integrator_choice.py
+                     # (semi-implicit Euler: 9.1e-5 m)
 outputs:
   plots: true
   viewer: true

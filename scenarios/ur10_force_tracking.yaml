@@ -84,6 +84,9 @@ simulation:
   duration_s: 10.0
   physics_dt_s: 0.001
   control_dt_s: 0.008
+  integrator: semi_implicit_euler    # with implicit friction (Table I friction is stiff): force RMS error within 5 %
+                                     # vs RK4 at h/8 over trial 1, benchmarks/integrator_choice.py; RK4 (explicit
+                                     # friction) at 1 ms: 35 %
 outputs:
   plots: true
   viewer: true

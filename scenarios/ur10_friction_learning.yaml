@@ -63,6 +63,9 @@ simulation:
   duration_s: 9.5
   physics_dt_s: 0.001                 # with implicit friction (explicit would diverge within 16 ms)
   control_dt_s: 0.008                 # 125 Hz, as the paper's UR10 controller
+  integrator: semi_implicit_euler    # with implicit friction (Table I friction is stiff): tool path within 1.2e-4 m
+                                     # vs RK4 at h/8 over trial 1, benchmarks/integrator_choice.py; RK4 (explicit
+                                     # friction) diverges within 8 ms
 outputs:
   plots: true
   viewer: true

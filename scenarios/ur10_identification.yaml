@@ -31,6 +31,8 @@ plant:
     coulomb: [20.0, 18.0, 10.0, 2.5, 2.8, 1.5]
     smoothing_velocity: 0.01
   torque_limits: urdf
+# semi_implicit_euler: the fit is limited by the torque noise, not the integrator (rk4 gives the same validation
+# RMS, 0.1757 against 0.1759 N m on joint 1, at 3x the data-generation time; issue #12)
 simulation: {physics_dt_s: 0.0005, control_dt_s: 0.001, integrator: semi_implicit_euler}
 identification:
   nominal: roveda_table_ii      # roveda_table_ii | urdf

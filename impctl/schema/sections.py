@@ -575,11 +575,28 @@ def _max_samples(value: Any) -> Any:
 
 
 class Rates(Section):
-    """Integration and control periods (s) and the integrator."""
+    """Integration and control periods (s) and the integrator.
+
+    ``integrator`` (default ``rk4``; every bundled scenario states its own choice, measured by
+    ``benchmarks/integrator_choice.py`` against RK4 at 1/8 of the step):
+
+    - ``rk4``: fourth order; conserves a free swing's energy (WAM, 5 s at 1 ms: |ΔE| ≈ 1.5e-7 J)
+      and stays 1.4× to 10⁹× closer (largest tool-path deviation) to RK4 at 1/8 of the step than
+      semi-implicit Euler on the bundled rigid-plant scenarios with smooth inputs. Joint friction is evaluated explicitly in its stages, so stiff
+      friction (Roveda's Table I on the bare UR10) diverges at a 1 ms step.
+    - ``semi_implicit_euler``: first order, one forward-dynamics pass per step; not symplectic for
+      a configuration-dependent M(q) (the same swing drifts by 4.7 J). With
+      ``friction_integration: implicit`` it is stable under stiff joint friction at 1 ms: the
+      choice of the Roveda scenarios (and of Duan's doll box, whose force pulses leave both
+      integrators first order).
+
+    A flexible-joint plant (``plant.transmission``/``motor``) advances itself (RK4 splitting,
+    :mod:`impctl.sim.flexible`) whatever ``integrator`` says.
+    """
 
     physics_dt_s: PositiveFloat = 0.001
     control_dt_s: PositiveFloat = 0.001
-    integrator: choice(tuple(INTEGRATORS)) = "semi_implicit_euler"  # type: ignore[valid-type]
+    integrator: choice(tuple(INTEGRATORS)) = "rk4"  # type: ignore[valid-type]
     velocity_bound_radps: PositiveFloat = 100.0
     max_samples: Annotated[int, BeforeValidator(_max_samples), WithJsonSchema({"type": "integer", "minimum": 1})] = (
         DEFAULT_MAX_SAMPLES
@@ -598,7 +615,8 @@ class Rates(Section):
 class Simulation(Rates):
     """A run scenario's rates, its length, and how the plant's joint friction and damping enter the
     semi-implicit Euler velocity update: ``implicit`` (linearised, stable for stiff friction at a
-    1 ms step) or ``explicit`` (see :mod:`impctl.sim.plant`)."""
+    1 ms step) or ``explicit`` (see :mod:`impctl.sim.plant`). With ``integrator: rk4`` friction is
+    explicit in the RK4 stages and this key has no effect."""
 
     NULL_IS_EMPTY = False
     duration_s: PositiveFloat
