@@ -414,6 +414,11 @@ def _environment(value: Any) -> Any:
     if not isinstance(value, Mapping):
         raise fail(f"expected a mapping with a 'kind' key ({kinds}), got {describe(value)}")
     if "kind" not in value:
+        # a key no environment kind has (a misspelt 'kind', say) is named before the missing kind
+        known = {name for section in ENVIRONMENT_KINDS.values() for name in section.model_fields}
+        unknown = sorted(str(key) for key in value if key not in known)
+        if unknown:
+            raise fail(f"unknown key, and the required key 'kind' is missing ({kinds})", subpath=(unknown[0],))
         raise fail(f"required key is missing; accepted: {kinds}", subpath=("kind",))
     if not isinstance(value["kind"], str) or value["kind"] not in ENVIRONMENT_KINDS:
         raise fail(f"got {value['kind']!r}; accepted: {kinds}", subpath=("kind",))
