@@ -586,9 +586,10 @@ class Rates(Section):
     ``benchmarks/integrator_choice.py`` against RK4 at 1/8 of the step):
 
     - ``rk4``: fourth order; conserves a free swing's energy (WAM, 5 s at 1 ms: |ΔE| ≈ 1.5e-7 J)
-      and stays 1.4× to 10⁹× closer (largest tool-path deviation) to RK4 at 1/8 of the step than
-      semi-implicit Euler on the bundled rigid-plant scenarios with smooth inputs. Joint friction is evaluated explicitly in its stages, so stiff
-      friction (Roveda's Table I on the bare UR10) diverges at a 1 ms step.
+      and stays 1.4× to 10¹⁰× closer (largest tool-path deviation) to RK4 at 1/8 of the step
+      than semi-implicit Euler on the bundled rigid-plant scenarios with smooth inputs. Joint
+      friction is evaluated explicitly in its stages, so stiff friction (Roveda's Table I on the
+      bare UR10) diverges at a 1 ms step.
     - ``semi_implicit_euler``: first order, one forward-dynamics pass per step; not symplectic for
       a configuration-dependent M(q) (the same swing drifts by 4.7 J). With
       ``friction_integration: implicit`` it is stable under stiff joint friction at 1 ms: the

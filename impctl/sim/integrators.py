@@ -13,11 +13,11 @@ q-increments composed on the manifold; four passes per step, |ΔE| ≈ 1.5e-7 J 
 at 1 ms; friction is explicit in its stages. Both take ``accel(q, v) -> a`` (nv,).
 
 Which to use (the scenario files state their choice; a scenario that names none gets ``rk4``,
-:class:`impctl.schema.sections.Rates`): ``rk4`` for accuracy (against RK4 at h/8 on the bundled rigid-plant
-scenarios, ``benchmarks/integrator_choice.py``: the largest tool-path deviation 1.4× to 10⁹×
-smaller than semi-implicit Euler's, except under force pulses, where both are first order), ``semi_implicit_euler`` with implicit friction for stiff
-joint friction (stability at a 1 ms step: the Roveda scenarios, where RK4's explicit friction
-diverges). :class:`~impctl.sim.simulator.Simulator` itself keeps ``semi_implicit_euler`` as its
+:class:`impctl.schema.sections.Rates`): ``rk4`` for accuracy (against RK4 at h/8 on the
+bundled rigid-plant scenarios, ``benchmarks/integrator_choice.py``: the largest tool-path
+deviation 1.4× to 10¹⁰× smaller than semi-implicit Euler's, except under force pulses, where
+both are first order), ``semi_implicit_euler`` with implicit friction for stiff joint friction
+(stability at a 1 ms step: the Roveda scenarios, where RK4's explicit friction diverges). :class:`~impctl.sim.simulator.Simulator` itself keeps ``semi_implicit_euler`` as its
 constructor default (the Python API's low-level default is unchanged).
 """
 
