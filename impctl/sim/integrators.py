@@ -17,7 +17,8 @@ Which to use (the scenario files state their choice; a scenario that names none 
 bundled rigid-plant scenarios, ``benchmarks/integrator_choice.py``: the largest tool-path
 deviation 1.4× to 10¹⁰× smaller than semi-implicit Euler's, except under force pulses, where
 both are first order), ``semi_implicit_euler`` with implicit friction for stiff joint friction
-(stability at a 1 ms step: the Roveda scenarios, where RK4's explicit friction diverges). :class:`~impctl.sim.simulator.Simulator` itself keeps ``semi_implicit_euler`` as its
+(stability at a 1 ms step: the Roveda scenarios, where RK4's explicit friction diverges).
+:class:`~impctl.sim.simulator.Simulator` itself keeps ``semi_implicit_euler`` as its
 constructor default (the Python API's low-level default is unchanged).
 """
 
