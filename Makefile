@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test lint bench clean browser
+.PHONY: demo test lint bench clean browser gallery
 
 # one-line notices per step: pip runs --quiet, so nothing is silent without them
 $(STAMP): pyproject.toml
@@ -28,6 +28,12 @@ browser:
 	    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium chromium-driver; \
 	  else echo "note: chromium/chromedriver missing and not root: the browser test will be skipped"; fi; \
 	fi
+
+# the README's gallery (docs/gallery/*.png): the real-browser test's scenes, written into docs/ instead
+# of a temporary folder (the plain test run never rewrites committed files); about 1 min
+gallery: $(STAMP) browser
+	IMPCTL_GALLERY_OUT=docs/gallery OPENBLAS_NUM_THREADS=1 $(BIN)/python -m pytest tests/test_browser.py -k "gallery or quickstart"
+	@echo "wrote docs/gallery/*.png"
 
 # single-threaded BLAS: the suite's matrices are small, and threads thrash on 2 cores
 test: $(STAMP) browser

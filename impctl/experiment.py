@@ -315,7 +315,5 @@ def _viewer(out_dir: Path, exp: Experiment, result: RunResult) -> list[Path]:
         environment=environment_for_viewer(resolved, exp.tool_position0_m),
         title=exp.scenario.name,
         labels=trial_labels(result.summary, shown),
-        # a constant joint-space target stiffness (Li & Ge's G_d), drawn at the tool
-        joint_stiffness_nmprad=getattr(exp.controller, "target_joint_stiffness_nmprad", None),
     )
     return [Path(path)]

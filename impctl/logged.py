@@ -24,6 +24,9 @@ DESIRED_TOOL_POSITION = "desired_tool_position"
 """(3,) m, world: the controller's own desired tool path when it generates one (Duan's DS)."""
 STIFFNESS = "stiffness"
 """(k, k) N/m: the translational stiffness the controller renders (viewer ellipsoid, plots)."""
+JOINT_STIFFNESS = "joint_stiffness"
+"""(nv, nv) N·m/rad: a joint-space target stiffness (Li & Ge's G_d, eq. (7)); the viewer draws it
+at the tool as K = (J K_q⁻¹ Jᵀ)⁻¹ (N/m)."""
 DAMPING = "damping"
 """(k, k) N·s/m: the translational damping the controller renders."""
 IMPEDANCE_ERROR = "impedance_error"
@@ -54,6 +57,7 @@ SWITCHING_TORQUE = "switching_torque"
 ROLES = (
     DESIRED_TOOL_POSITION,
     STIFFNESS,
+    JOINT_STIFFNESS,
     DAMPING,
     IMPEDANCE_ERROR,
     TASK_POSITION_ERROR,

@@ -7,9 +7,14 @@ are the paths. It asserts that the robot covers a good part of the picture where
 project, that the actual path's colour is on screen where the path is, and that the page
 loaded nothing from the network.
 
+The gallery (issue #19): one scene per paper method and the quickstart (:data:`GALLERY`, short
+runs), each checked the same way — the robot covers 3-60 % of the frame, the actual path shows
+in its colour, the controller's stiffness ellipsoids are drawn — and photographed into a
+temporary folder. ``make gallery`` (``IMPCTL_GALLERY_OUT=docs/gallery``) writes the README's
+pictures instead; the plain test run never rewrites committed files.
+
 Skipped when Chromium, chromedriver or selenium is missing, except under CI (``CI`` set),
-where it fails: ``.ci/run`` installs Chromium. To refresh the README's screenshot, run with
-``IMPCTL_SCREENSHOT_OUT=docs/screenshot.png``.
+where it fails: ``.ci/run`` installs Chromium.
 """
 
 from __future__ import annotations
@@ -19,6 +24,7 @@ import json
 import os
 import shutil
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -32,7 +38,8 @@ CHROMIUM = os.environ.get("IMPCTL_CHROMIUM") or shutil.which("chromium") or "/us
 CHROMEDRIVER = os.environ.get("IMPCTL_CHROMEDRIVER") or shutil.which("chromedriver") or "/usr/bin/chromedriver"
 FLAGS = ["--headless", "--no-sandbox", "--enable-unsafe-swiftshader", "--disable-gpu",
          "--disable-background-networking", "--disable-component-update", "--disable-sync", "--no-first-run",
-         "--window-size=1100,700", "--hide-scrollbars", "--force-device-scale-factor=1"]
+         "--window-size=1000,893", "--hide-scrollbars", "--force-device-scale-factor=1"]
+# (headless Chromium's window of 1000 x 893 px holds a 1000 x 750 px page: the gallery's 4:3 pictures)
 READY_TIMEOUT_S = 120.0
 
 
@@ -68,14 +75,52 @@ def driver():
         drv.quit()
 
 
+@dataclass(frozen=True)
+class GalleryScene:
+    """One gallery picture: a bundled scenario, shortened by ``overrides`` (--set KEY=VALUE), shown
+    at ``seek_s`` of its default (last) trial."""
+
+    name: str
+    scenario: str
+    overrides: tuple[str, ...]
+    seek_s: float
+
+
+GALLERY = (
+    GalleryScene("quickstart", "quickstart", (), 0.0),  # checked and photographed by the quickstart test
+    GalleryScene("li_ge", "li_ge_contact", ("learner.trials=2",), 0.7),
+    GalleryScene("jung_hsia", "jung_hsia_wall", ("simulation.duration_s=4",), 3.0),
+    GalleryScene("duan", "duan_doll_box", ("simulation.duration_s=13",), 12.5),
+    GalleryScene("huang_chien", "huang_chien_contact", ("simulation.duration_s=2",), 1.2),
+    GalleryScene("roveda", "ur10_force_tracking", ("learner.trials=1",), 5.0),
+)
+QUICKSTART_PICTURE_S = 1.2
+ROBOT_COVERAGE = (0.03, 0.60)  # fraction of the frame (the canvas) the robot covers
+MIN_PATH_PIXELS = 40  # pixels of the actual path, in its colour, that hiding it uncovers
+
+
 @pytest.fixture(scope="module")
-def quickstart_dir(tmp_path_factory):
+def gallery_runs(tmp_path_factory) -> dict[str, Path]:
+    """Each gallery scene run once (viewer on, plots off) into its own results folder."""
     from impctl.cli import main
 
-    out = tmp_path_factory.mktemp("quickstart")
-    assert main(["run", str(ROOT / "scenarios" / "quickstart.yaml"), "--out", str(out)]) == 0
-    assert (out / "viewer.html").is_file()
+    base = tmp_path_factory.mktemp("gallery_runs")
+    out = {}
+    for scene in GALLERY:
+        folder = base / scene.name
+        args = ["run", scene.scenario, "--out", str(folder), "--set", "outputs.plots=false",
+                "--set", "outputs.viewer=true"]
+        for item in scene.overrides:
+            args += ["--set", item]
+        assert main(args) == 0, scene
+        assert (folder / "viewer.html").is_file()
+        out[scene.name] = folder
     return out
+
+
+@pytest.fixture(scope="module")
+def quickstart_dir(gallery_runs):
+    return gallery_runs["quickstart"]
 
 
 def _network(*, offline: bool) -> dict:
@@ -174,11 +219,14 @@ def test_quickstart_viewer_draws_robot_and_path_offline(driver, quickstart_dir):
     no_path = _settled_shot(driver)
     _set_visible(driver, paths + ellipsoids, True)
 
-    h, w, _ = scene.shape
-    robot_px = _changed(scene, no_robot)
+    # the 3-D view; the legend is below it
+    w, h = driver.execute_script("const e = viewer.renderer.domElement; return [e.clientWidth, e.clientHeight]")
+    full, scene, no_robot, no_path = (img[:h, :w] for img in (full, scene, no_robot, no_path))
+    robot_px = _changed(scene, no_robot, threshold=12)
     path_px = _changed(scene, no_path)
-    # the robot covers a good part of the picture ...
-    assert robot_px.mean() > 0.03, f"robot covers only {robot_px.mean():.2%} of the screenshot"
+    # the robot covers a good part of the picture, without filling it (#19: 3-60 % of the frame) ...
+    lo, hi = ROBOT_COVERAGE
+    assert lo <= robot_px.mean() <= hi, f"robot covers {robot_px.mean():.2%} of the screenshot"
     # ... where its links stand: robot pixels around the projection of most link origins
     links = driver.execute_script(
         "return Object.keys(viewer.scene_tree.find(arguments[0].split('/').filter((s) => s.length))"
@@ -208,9 +256,12 @@ def test_quickstart_viewer_draws_robot_and_path_offline(driver, quickstart_dir):
     recorded = _recorded_tool_motion(quickstart_dir)
     assert np.linalg.norm(np.subtract(after, before)) == pytest.approx(recorded, rel=0.05, abs=1e-3)
 
-    target = os.environ.get("IMPCTL_SCREENSHOT_OUT")
-    if target:
-        _save_readme_screenshot(driver, Path(target), duration, summary_start_m(quickstart_dir))
+    # the gallery's picture: pressing the wall (the force arrow), the rest of the path below the tool
+    _seek(driver, QUICKSTART_PICTURE_S)
+    picture = _settled_shot(driver)
+    _save_gallery_picture(picture, quickstart_dir / "gallery_quickstart.png")
+    if os.environ.get("IMPCTL_GALLERY_OUT"):
+        _save_gallery_picture(picture, ROOT / os.environ["IMPCTL_GALLERY_OUT"] / "quickstart.png")
 
 
 _WORLD_POSITION = """
@@ -243,31 +294,6 @@ def _project_point(drv, p) -> tuple[float, float]:
         const v = new V(arguments[0][0], arguments[0][2], -arguments[0][1]).project(viewer.camera);
         return [(v.x + 1) / 2 * w, (1 - v.y) / 2 * h, v.z];""", list(p))
     return x, y
-
-
-def _save_readme_screenshot(drv, target: Path, duration: float, tool_start_m) -> None:
-    """The page at two moments: approaching the wall (left: the legend, the robot and the path
-    ahead of the tool) and pressing it (right: a strip around the tool with the force arrow)."""
-    from PIL import Image
-
-    x, _ = _project_point(drv, tool_start_m)
-    _seek(drv, 0.5)
-    approach = Image.fromarray(_settled_shot(drv).astype(np.uint8))
-    drv.execute_script("document.getElementById('impctl-panel').style.display = 'none';")
-    _seek(drv, min(1.5, duration))
-    press = Image.fromarray(_settled_shot(drv).astype(np.uint8))
-    drv.execute_script("document.getElementById('impctl-panel').style.display = '';")
-    w, h = approach.size
-    strip = 300
-    x0 = int(min(max(x - strip / 2, 0), w - strip))
-    left = approach.crop((0, 0, w - strip, h))
-    out = Image.new("RGB", (w + 4, h), "white")
-    out.paste(left, (0, 0))
-    out.paste(press.crop((x0, 0, x0 + strip, h)), (left.width + 4, 0))
-    out = out.quantize(colors=256, method=Image.Quantize.FASTOCTREE, dither=Image.Dither.NONE)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    out.save(target, optimize=True)
-    assert target.stat().st_size < 300_000
 
 
 def test_live_server_page_draws_the_robot(driver):
@@ -336,3 +362,82 @@ def test_trial_selector_switches_paths_and_animation(driver, tmp_path):
     assert visible() == [True, False]
     duration = driver.execute_script("return viewer.animator.duration")
     assert duration == pytest.approx(short_run.t[-1], abs=1e-3)
+
+
+def _open_page(drv, page: Path) -> float:
+    drv.execute_cdp_cmd("Network.emulateNetworkConditions", _network(offline=True))
+    t0 = time.monotonic()
+    drv.get(page.as_uri())
+    state = None
+    while time.monotonic() - t0 < READY_TIMEOUT_S:
+        state = drv.execute_script("return window.impctl ? [window.impctl.ready, window.impctl.error] : null")
+        if state and (state[0] or state[1]):
+            break
+        time.sleep(0.2)
+    assert state and state[0] and not state[1], f"{page}: not ready after {time.monotonic() - t0:.1f} s: {state}"
+    drv.execute_script("viewer.animator.pause();")
+    return time.monotonic() - t0
+
+
+def _red_dominant(img: np.ndarray, margin: int = 40) -> np.ndarray:
+    """Pixels whose red channel exceeds green and blue by ``margin``: the actual path's colour
+    (0xD62728), also where it shows through the translucent surface."""
+    return img[..., 0] - np.maximum(img[..., 1], img[..., 2]) > margin
+
+
+@pytest.mark.parametrize("scene", GALLERY[1:], ids=[s.name for s in GALLERY[1:]])
+def test_gallery_scene_frames_robot_path_and_ellipsoids(driver, gallery_runs, scene, tmp_path):
+    """#19: every gallery scene opens with the robot covering 3-60 % of the frame, the actual path
+    visible in its colour and the controller's stiffness ellipsoids drawn; its picture is taken."""
+    folder = gallery_runs[scene.name]
+    _open_page(driver, folder / "viewer.html")
+    canvas = driver.execute_script("const e = viewer.renderer.domElement; return [e.clientWidth, e.clientHeight]")
+    page_h = driver.execute_script("return window.innerHeight")
+    assert canvas[1] >= 0.7 * page_h, (canvas, page_h)  # the legend below takes at most 30 %
+    data = driver.execute_script("return window.impctl.data")
+    trial = next(t for t in data["trials"] if t["key"] == data["default_trial"])
+    node = "/meshcat/" + trial["node"]
+    ellipsoids = [node + "/ellipsoids", "/meshcat/stiffness_at_tool"]
+    robot = data["robot_node"]
+    _seek(driver, min(scene.seek_s, trial["duration_s"]))
+    full = _settled_shot(driver)
+    h, w = canvas[1], canvas[0]  # the 3-D view (the legend is below it, outside the frame)
+    _set_visible(driver, ellipsoids, False)
+    bare = _settled_shot(driver)
+    _set_visible(driver, [robot], False)
+    no_robot = _settled_shot(driver)
+    _set_visible(driver, [robot], True)
+    _set_visible(driver, [node + "/actual_path"], False)
+    no_path = _settled_shot(driver)
+    _set_visible(driver, [node + "/actual_path"] + ellipsoids, True)
+    full_view, bare, no_robot, no_path = (img[:h, :w] for img in (full, bare, no_robot, no_path))
+
+    # a low threshold: light-grey links (the PUMA's) differ from the light background by ~30 levels;
+    # the software renderer is deterministic, so unchanged pixels differ by 0
+    coverage = float(_changed(bare, no_robot, threshold=12).mean())
+    lo, hi = ROBOT_COVERAGE
+    assert lo <= coverage <= hi, f"{scene.name}: the robot covers {coverage:.1%} of the frame"
+    path_px = int((_changed(bare, no_path) & _red_dominant(bare)).sum())
+    assert path_px >= MIN_PATH_PIXELS, f"{scene.name}: only {path_px} pixels of the actual path show"
+    assert trial["n_ellipsoids"] > 0, f"{scene.name}: no stiffness ellipsoids ({data.get('notes')})"
+    assert _changed(full_view, bare).sum() > 200, f"{scene.name}: the ellipsoids are not on screen"
+    assert data["ellipsoid_scale_n"] > 0  # the legend states the scale (c, N)
+    legend = driver.find_element("id", "impctl-panel").text
+    assert f"c = {data['ellipsoid_scale_n']:.4g} N" in legend
+
+    _save_gallery_picture(full, tmp_path / f"{scene.name}.png")
+    target = os.environ.get("IMPCTL_GALLERY_OUT")
+    if target:
+        _save_gallery_picture(full, ROOT / target / f"{scene.name}.png")
+    print(f"gallery {scene.name}: robot {coverage:.1%} of the frame, {path_px} actual-path pixels, "
+          f"{trial['n_ellipsoids']} ellipsoids")
+
+
+def _save_gallery_picture(shot: np.ndarray, target: Path) -> None:
+    from PIL import Image
+
+    img = Image.fromarray(shot.astype(np.uint8))
+    img = img.quantize(colors=256, method=Image.Quantize.FASTOCTREE, dither=Image.Dither.NONE)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    img.save(target, optimize=True)
+    assert target.stat().st_size < 300_000

@@ -344,16 +344,24 @@ def test_planar_arm_is_seen_along_its_plane_normal_and_a_wall_across_it_is_a_ban
 
 
 def test_constant_joint_stiffness_is_drawn_at_the_tool(planar):
-    """#19: a controller with a joint-space target stiffness (Li & Ge's G_d, N·m/rad) and no
-    logged Cartesian stiffness gets ellipsoids of K_x = (J K_q⁻¹ Jᵀ)⁻¹ along the path."""
+    """#19: a controller that declares a joint-space target stiffness (role ``joint_stiffness``,
+    Li & Ge's G_d, N·m/rad) and logs no Cartesian stiffness gets ellipsoids of
+    K_x = (J K_q⁻¹ Jᵀ)⁻¹ along the path — from the trajectory alone, not the controller object."""
     robot, traj, _ = planar
-    traj = dataclasses.replace(traj, info={k: v for k, v in traj.info.items() if k != "stiffness"})
-    bare = viewer.build_scene(robot, {"": traj}, environment=PLANE)
-    assert bare.trials[0].n_ellipsoids == 0 and any("logged no stiffness" in n for n in bare.notes)
+    declared = [e for e in traj.metadata["logged"] if e["role"] != "stiffness"]
+    bare = dataclasses.replace(traj, info={k: v for k, v in traj.info.items() if k != "stiffness"},
+                               metadata={**traj.metadata, "logged": declared})
+    scene = viewer.build_scene(robot, {"": bare}, environment=PLANE)
+    assert scene.trials[0].n_ellipsoids == 0 and any("logged no stiffness" in n for n in scene.notes)
     Kq = np.array([8.0, 3.0])  # N·m/rad
-    scene = viewer.build_scene(robot, {"": traj}, environment=PLANE, joint_stiffness_nmprad=np.diag(Kq))
+    joint = dataclasses.replace(
+        bare, info={**bare.info, "gd": np.repeat(np.diag(Kq)[None], len(bare), axis=0)},
+        metadata={**bare.metadata, "logged": [*declared, {"name": "gd", "shape": ["nv", "nv"], "unit": "N·m/rad",
+                                                          "role": "joint_stiffness", "constant": True}]})
+    scene = viewer.build_scene(robot, {"": joint}, environment=PLANE)
     assert scene.trials[0].n_ellipsoids > 0 and not any("logged no stiffness" in n for n in scene.notes)
-    Kx = viewer._tool_stiffness_from_joints(robot, traj, np.diag(Kq))
+    assert any("constant joint target stiffness" in n for n in scene.notes)
+    Kx = viewer._tool_stiffness_from_joints(robot, joint, joint.info["gd"])
     i = len(traj) // 2
     model, data = robot.model, robot.model.createData()
     J = pin.computeFrameJacobian(model, data, traj.q[i], model.getFrameId(robot.tool_frame),
@@ -361,3 +369,28 @@ def test_constant_joint_stiffness_is_drawn_at_the_tool(planar):
     expected = np.linalg.inv(J @ np.diag(1.0 / Kq) @ J.T)
     np.testing.assert_allclose(Kx[i][:2, :2], expected, rtol=1e-6)
     assert Kx[i][2, 2] > 1e6 * np.abs(expected).max()  # out of the plane: no compliance (flat ellipsoid)
+
+
+@pytest.mark.parametrize("name, overrides, source", [
+    ("li_ge_contact", ["learner.trials=1", "simulation.duration_s=0.3"], "constant joint target stiffness"),
+    ("huang_chien_contact", ["simulation.duration_s=0.3"], "constant target stiffness K"),
+    ("jung_hsia_wall", ["simulation.duration_s=0.3"], "constant target stiffness K"),
+])
+def test_paper_impedance_controllers_declare_their_stiffness(name, overrides, source):
+    """#19: Li & Ge (G_d), Huang & Chien (K_i) and Jung & Hsia (K) get ellipsoids from what their
+    run recorded (the declared, logged target stiffness), through the same path as ``impctl run``."""
+    from impctl.experiment import run_scenario
+    from impctl.loading import load_scenario
+    from impctl.viewing import environment_for_viewer, viewer_trials
+
+    scenario = load_scenario(name, overrides)
+    result = run_scenario(scenario, viewer=False, plots=False)
+    shown = viewer_trials(result.summary, result.trajectories)
+    first = next(iter(shown.values()))
+    robot = load_robot(scenario.robot.name, tool_frame=scenario.robot.tool_frame,
+                       gravity_mps2=scenario.robot.gravity_mps2, armature_kgm2=scenario.robot.armature_kgm2)
+    env = environment_for_viewer(scenario.to_dict(), first.tool_position[0])
+    scene = viewer.build_scene(robot, shown, environment=env)
+    assert scene.trials[-1].n_ellipsoids > 0, scene.notes
+    assert any(source in n for n in scene.notes), scene.notes
+    assert scene.ellipsoid_scale_n > 0

@@ -258,3 +258,40 @@ def test_view_direction_planar_from_above_otherwise_low_side_view():
     d = shapes.view_direction(spatial, [1, 0, 0], side_deg=40.0, elevation_deg=15.0)
     assert math.degrees(math.asin(d[2])) == pytest.approx(15.0)
     assert math.degrees(math.atan2(d[1], d[0])) == pytest.approx(40.0)
+
+
+def test_fit_camera_shows_every_point_and_is_tight():
+    """#19: the camera fitted to a motion's points sees them all inside the frame (a pinhole
+    projection with the vertical field of view and aspect ratio), and one of them touches the
+    ``fill`` border (no wasted zoom)."""
+    rng = np.random.default_rng(3)
+    pts = rng.uniform([-0.2, -0.9, 0.0], [1.1, 0.4, 1.3], size=(400, 3))
+    for direction, aspect in (((1.2, 0.9, 0.7), 1.6), ((0.1, -1.0, 0.3), 0.75), ((0.0, 0.14, 0.99), 1.33)):
+        target, cam = shapes.fit_camera(pts, direction, fov_deg=75.0, aspect=aspect, fill=0.9)
+        d = (cam - target) / np.linalg.norm(cam - target)
+        right, up = shapes.camera_basis(d)
+        rel = pts - cam
+        depth = -(rel @ d)
+        assert np.all(depth > 0)
+        tv = np.tan(np.radians(37.5))
+        u, v = (rel @ right) / (depth * tv * aspect), (rel @ up) / (depth * tv)
+        assert np.abs(u).max() <= 0.9 + 1e-9 and np.abs(v).max() <= 0.9 + 1e-9
+        assert max(np.abs(u).max(), np.abs(v).max()) == pytest.approx(0.9, abs=1e-6)
+
+
+def test_surface_patch_is_sized_to_the_path_not_the_view():
+    """#19: the drawn contact surface is the tool path's footprint on the plane plus a margin
+    (0.25 of the path's in-plane extent + 6 % of the motion box diagonal, within 3-30 cm)."""
+    from impctl.viz.viewer import surface_patch
+
+    # a 16 cm circle on the wall x = 0.42 (normal -x), a 1.0 m motion box
+    t = np.linspace(0, 2 * np.pi, 200)
+    path = np.column_stack([np.full_like(t, 0.425), 0.08 * np.cos(t), 0.6 + 0.08 * np.sin(t)])
+    R = shapes.plane_rotation([-1.0, 0.0, 0.0])
+    center, dims = surface_patch(path, [0.42, 0.0, 0.0], R, 1.0)
+    margin = 0.25 * np.hypot(0.16, 0.16) + 0.06
+    assert sorted(dims[:2]) == pytest.approx([0.16 + 2 * margin] * 2, rel=1e-3)
+    assert center == pytest.approx([0.42, 0.0, 0.6], abs=1e-3)
+    # a point-like path on a floor under a big robot: the margin stops at 30 cm
+    _, dims = surface_patch(np.zeros((5, 3)), [0.0, 0.0, 0.0], np.eye(3), 10.0)
+    assert dims[:2] == pytest.approx([0.6, 0.6])

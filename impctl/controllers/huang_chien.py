@@ -99,7 +99,7 @@ from ..actuators import ActuatorMeasurement
 from ..approximators.fourier import FourierBasis
 from ..dynamics import RobotDynamics
 from ..exceptions import InvalidGains, SimulationDiverged
-from ..logged import Logged
+from ..logged import DAMPING, STIFFNESS, Logged
 from .base import Command, Controller, ControllerContext
 from .cartesian import AXES
 from .gains import gain_matrix
@@ -153,6 +153,10 @@ _LOGGED = (
     Logged("torque_error", ("nv",), "N·m", "e_τ = τ_t − τ_td, the transmission-torque error"),
     Logged("current_error", ("nv",), "A", "e_i = i − i_d (zero in torque-input mode)"),
     Logged("desired_current", ("nv",), "A", "i_d, eq. (13) / (20)"),
+    Logged("stiffness", ("xyz", "xyz"), "N/m", "K_i of the target impedance (7) over the translational task axes",
+           role=STIFFNESS, constant=True),
+    Logged("damping", ("xyz", "xyz"), "N·s/m", "B_i of the target impedance (7) over the translational task axes",
+           role=DAMPING, constant=True),
 )
 
 
@@ -266,6 +270,12 @@ class _HuangChienBase(Controller):
 
     def observe_actuators(self, measurement: ActuatorMeasurement) -> None:
         self._meas = measurement
+
+    def constant_info(self) -> dict:
+        """K_i and B_i of the target impedance (7), translational task rows (N/m, N·s/m): the
+        viewer's stiffness ellipsoids (a planar x, y task gives 2×2 matrices)."""
+        lin = self.lin_rows
+        return {"stiffness": self.Ki[np.ix_(lin, lin)], "damping": self.Bi[np.ix_(lin, lin)]}
 
     # --- shared pieces -------------------------------------------------------------------
     def _kinematics(self, q, v):

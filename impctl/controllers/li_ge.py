@@ -75,7 +75,14 @@ import pinocchio as pin
 from ..approximators.rbf import GaussianRBF
 from ..exceptions import ImpctlError, InvalidGains
 from ..kinematics import KinematicsOnlyModel
-from ..logged import IMPEDANCE_ERROR, SLIDING_VARIABLE, SWITCHING_TORQUE, TASK_POSITION_ERROR, Logged
+from ..logged import (
+    IMPEDANCE_ERROR,
+    JOINT_STIFFNESS,
+    SLIDING_VARIABLE,
+    SWITCHING_TORQUE,
+    TASK_POSITION_ERROR,
+    Logged,
+)
 from .base import Command, Controller, ControllerContext
 from .gains import gain_matrix
 
@@ -138,6 +145,8 @@ class _LiGeBase(Controller):
                role=TASK_POSITION_ERROR),
         Logged("z_bar", ("nv",), "rad/s", "the sliding variable z̄ of eq. (20)", role=SLIDING_VARIABLE),
         Logged("tau_switching", ("nv",), "N·m", "the switching (robust) torque term", role=SWITCHING_TORQUE),
+        Logged("target_joint_stiffness", ("nv", "nv"), "N·m/rad", "G_d of the target impedance (7), diagonal",
+               role=JOINT_STIFFNESS, constant=True),
     )
 
     def __init__(
@@ -225,11 +234,10 @@ class _LiGeBase(Controller):
         self._first = True
         self._info: dict = {}
 
-    @property
-    def target_joint_stiffness_nmprad(self) -> np.ndarray:
-        """G_d of the target impedance (7) as a diagonal matrix (N·m/rad); read by the viewer,
-        which draws it as the stiffness seen at the tool."""
-        return np.diag(self.gd)
+    def constant_info(self) -> dict:
+        """G_d of the target impedance (7) as a diagonal matrix (N·m/rad), declared with the role
+        ``joint_stiffness``: the viewer draws it as the stiffness seen at the tool."""
+        return {"target_joint_stiffness": np.diag(self.gd)}
 
     # --- desired joint motion --------------------------------------------------------------------
     def _task_jacobian(self, q: np.ndarray) -> np.ndarray:

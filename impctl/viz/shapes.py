@@ -399,3 +399,56 @@ def view_direction(points_m: np.ndarray, horizontal, *, side_deg: float = 40.0, 
     e = math.radians(elevation_deg)
     d = math.cos(e) * side + np.array([0.0, 0.0, math.sin(e)])
     return d / np.linalg.norm(d)
+
+
+def box_corners(lo, hi) -> np.ndarray:
+    """The 8 corners (8, 3) of the axis-aligned box [lo, hi] (m)."""
+    lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
+    return np.array([[(lo, hi)[i][0], (lo, hi)[j][1], (lo, hi)[k][2]]
+                     for i in (0, 1) for j in (0, 1) for k in (0, 1)])
+
+
+def camera_basis(direction) -> tuple[np.ndarray, np.ndarray]:
+    """(right, up) unit vectors of a camera looking along −``direction`` with world z up (an
+    orbit camera's convention); a direction along ±z takes world y as its up."""
+    d = np.asarray(direction, dtype=float)
+    d = d / np.linalg.norm(d)
+    up_hint = np.array([0.0, 0.0, 1.0]) if abs(d[2]) < 0.999 else np.array([0.0, 1.0, 0.0])
+    right = np.cross(up_hint, d)
+    right /= np.linalg.norm(right)
+    return right, np.cross(d, right)
+
+
+def fit_camera(points_m, direction, *, fov_deg: float = 75.0, aspect: float = 1.5,
+               fill: float = 0.9) -> tuple[np.ndarray, np.ndarray]:
+    """(target, camera position) (m, world) of a perspective camera looking along −``direction``
+    that shows every point of ``points_m`` (e.g. the corners of a motion's bounding box).
+
+    ``fov_deg`` is the vertical field of view (three.js convention), ``aspect`` the frame's
+    width/height; the points fill at most ``fill`` of the frame's half-width and half-height.
+    The target is the centre of the points' extent across the view, so the picture is centred.
+    A point at depth z towards the camera and offset (x, y) across the view is inside the frame
+    when the camera stands at D ≥ z + |x| / (tan(h/2)·fill) and D ≥ z + |y| / (tan(v/2)·fill).
+    """
+    P = np.asarray(points_m, dtype=float).reshape(-1, 3)
+    P = P[np.all(np.isfinite(P), axis=1)]
+    if len(P) == 0:
+        raise ImpctlError("camera: no finite points to frame")
+    if not (0 < fov_deg < 180 and aspect > 0 and 0 < fill <= 1):
+        raise ImpctlError(f"camera: expected 0 < fov < 180°, aspect > 0, 0 < fill <= 1; got "
+                          f"{fov_deg}, {aspect}, {fill}")
+    d = np.asarray(direction, dtype=float)
+    d = d / np.linalg.norm(d)
+    right, up = camera_basis(d)
+    tan_v = math.tan(math.radians(fov_deg) / 2.0) * fill
+    tan_h = tan_v * aspect
+    x, y = P @ right, P @ up
+    # centre across the view (an orthographic estimate; perspective shifts it a little)
+    center = P.mean(axis=0)
+    target = center + (0.5 * (x.max() + x.min()) - center @ right) * right \
+        + (0.5 * (y.max() + y.min()) - center @ up) * up
+    rel = P - target
+    z, x, y = rel @ d, rel @ right, rel @ up
+    dist = float(np.max(np.maximum(z + np.abs(x) / tan_h, z + np.abs(y) / tan_v)))
+    dist = max(dist, float(z.max()) + 0.05, 0.1)
+    return target, target + dist * d

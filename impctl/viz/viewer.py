@@ -91,6 +91,10 @@ class ViewerScene:
     camera_target_m: np.ndarray
     camera_position_m: np.ndarray
     notes: list[str] = field(default_factory=list)
+    # what the camera frames (m, world; at most ~300 points) and the view direction: the page
+    # refits the camera to its window's real aspect ratio (shapes.fit_camera, in JavaScript)
+    frame_points_m: np.ndarray = field(default_factory=lambda: np.empty((0, 3)))
+    view_direction: np.ndarray = field(default_factory=lambda: np.array([1.0, 0.0, 0.0]))
 
     def trial(self, key: str) -> TrialView:
         for tv in self.trials:
@@ -142,7 +146,8 @@ def _node_name(key: str) -> str:
 
 
 def _tool_stiffness_from_joints(robot: RobotModel, traj: Trajectory, joint_stiffness) -> np.ndarray:
-    """(N, 3, 3) translational stiffness at the tool (N/m) of a joint stiffness K_q (N·m/rad).
+    """(N, 3, 3) translational stiffness at the tool (N/m) of a joint stiffness K_q (N·m/rad):
+    (n,) or (n, n) constant, or (N, n, n) per sample (as logged with the role ``joint_stiffness``).
 
     The compliance maps through the tool Jacobian: C_x = J_v K_q⁻¹ J_vᵀ (m/N), K_x = C_x⁻¹. Along
     a direction the arm cannot move (a planar arm's normal) C_x is 0: a tiny regularisation
@@ -152,29 +157,42 @@ def _tool_stiffness_from_joints(robot: RobotModel, traj: Trajectory, joint_stiff
 
     Kq = np.asarray(joint_stiffness, dtype=float)
     Kq = np.diag(Kq) if Kq.ndim == 1 else Kq
-    Cq = np.linalg.inv(Kq)
+    per_sample = Kq.ndim == 3
     model, data = robot.model, robot.create_data()
     frame = robot.frame_id(traj.metadata.get("tool_frame") or robot.tool_frame)
     out = np.full((len(traj), 3, 3), np.nan)
+    Cq = None if per_sample else np.linalg.inv(Kq)
     for i, q in enumerate(np.asarray(traj.q, dtype=float)):
-        if not np.all(np.isfinite(q)):
+        if not np.all(np.isfinite(q)) or (per_sample and not np.all(np.isfinite(Kq[i]))):
             continue
         Jv = pin.computeFrameJacobian(model, data, q, frame, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3]
-        C = Jv @ Cq @ Jv.T
+        C = Jv @ (np.linalg.inv(Kq[i]) if per_sample else Cq) @ Jv.T
         C = 0.5 * (C + C.T) + 1e-9 * max(float(np.trace(C)), 1e-12) * np.eye(3)
         out[i] = np.linalg.inv(C)
     return 0.5 * (out + np.transpose(out, (0, 2, 1)))
 
 
-def _stiffness_series(traj: Trajectory, robot: RobotModel | None = None,
-                      joint_stiffness=None) -> tuple[np.ndarray | None, str]:
+def _declared_constant(traj: Trajectory, role: str) -> bool:
+    """Whether the controller declared the quantity playing ``role`` constant over a trial."""
+    for entry in traj.metadata.get("logged") or ():
+        if entry.get("role") == role:
+            return bool(entry.get("constant"))
+    return False
+
+
+def _stiffness_series(traj: Trajectory, robot: RobotModel | None = None) -> tuple[np.ndarray | None, str]:
     """(N, 3, 3) or (N, 2, 2) translational stiffness (N/m) the controller declared (role
-    ``stiffness``, :mod:`impctl.logged`) — or, for a controller with a constant joint-space target
-    stiffness (``joint_stiffness``, N·m/rad, e.g. Li & Ge's G_d), that stiffness seen at the tool
-    along the path — or None and why."""
+    ``stiffness``, :mod:`impctl.logged`) — or, for a controller with a joint-space target
+    stiffness (role ``joint_stiffness``, N·m/rad, e.g. Li & Ge's G_d), that stiffness seen at the
+    tool along the path — and a note on where it came from, or None and why not."""
     found = logged.find(traj, logged.STIFFNESS)
-    if found is None and joint_stiffness is not None and robot is not None:
-        return _tool_stiffness_from_joints(robot, traj, joint_stiffness), ""
+    if found is None and robot is not None:
+        joint = logged.find(traj, logged.JOINT_STIFFNESS)
+        if joint is not None and np.ndim(joint) == 3 and len(joint) == len(traj):
+            what = "constant" if _declared_constant(traj, logged.JOINT_STIFFNESS) else "logged"
+            return _tool_stiffness_from_joints(robot, traj, joint), (
+                f"ellipsoids: the controller's {what} joint target stiffness K_q seen at the tool, "
+                "K = (J K_q⁻¹ Jᵀ)⁻¹ (N/m), along the path")
     if found is None:
         return None, "the controller logged no stiffness (role 'stiffness'): no ellipsoids drawn"
     K = np.asarray(found, dtype=float)
@@ -188,7 +206,98 @@ def _stiffness_series(traj: Trajectory, robot: RobotModel | None = None,
         shapes.translational_block(K[0])
     except ImpctlError as exc:
         return None, f"the logged stiffness: {exc}"
-    return K, ""
+    if _declared_constant(traj, logged.STIFFNESS):
+        return K, "ellipsoids: the controller's constant target stiffness K (its parameters), along the path"
+    return K, "ellipsoids: the stiffness K(t) the controller logged, along the path (varying)"
+
+
+WALL_MAX_NORMAL_Z = 0.7
+"""A surface whose unit normal has |n_z| below this is a wall (seen from its free side)."""
+WALL_SIDE_DEG = 50.0
+WALL_ELEVATION_DEG = 20.0
+CAMERA_FILL = 0.9
+"""The motion's bounding box fills at most this fraction of the frame's half-width and half-height."""
+
+
+def _local_boxes(visual_model) -> list[np.ndarray | None]:
+    """The corners (8, 3) of each visual geometry's bounding box in its own frame (m), or None."""
+    out: list[np.ndarray | None] = []
+    for g in visual_model.geometryObjects:
+        try:
+            g.geometry.computeLocalAABB()
+            bb = g.geometry.aabb_local
+            lo, hi = np.asarray(bb.min_, dtype=float), np.asarray(bb.max_, dtype=float)
+            out.append(shapes.box_corners(lo, hi) if np.all(np.isfinite([lo, hi])) else None)
+        except (AttributeError, RuntimeError):
+            out.append(None)
+    return out
+
+
+def _motion_box(robot: RobotModel, visual_model, trajectories: dict[str, Trajectory], tool_points: np.ndarray,
+                max_frames: int = 60) -> np.ndarray:
+    """Points (m, world) that bound the motion: the corners of every visual geometry's box at up
+    to ``max_frames`` samples of every trajectory, and ``tool_points`` (the recorded paths)."""
+    import pinocchio as pin
+
+    boxes = _local_boxes(visual_model)
+    mdata, gdata = robot.create_data(), visual_model.createData()
+    pts = [np.asarray(tool_points, dtype=float)]
+    for traj in trajectories.values():
+        q_all = np.asarray(traj.q, dtype=float)
+        for i in shapes.subsample_indices(len(q_all), max_frames):
+            if not np.all(np.isfinite(q_all[i])):
+                continue
+            pin.forwardKinematics(robot.model, mdata, q_all[i])
+            pin.updateGeometryPlacements(robot.model, mdata, visual_model, gdata)
+            for g, corners in enumerate(boxes):
+                M = gdata.oMg[g]
+                local = corners if corners is not None else np.zeros((1, 3))
+                pts.append(local @ np.asarray(M.rotation).T + np.asarray(M.translation))
+    P = np.vstack(pts)
+    return P[np.all(np.isfinite(P), axis=1)]
+
+
+def _extreme_points(points: np.ndarray, direction, n_angles: int = 72) -> np.ndarray:
+    """The points that can bind a camera fit along ``direction``: for each of ``n_angles``
+    directions across the view and each depth slab, the farthest point (≤ ~300 points)."""
+    P = np.asarray(points, dtype=float)
+    if len(P) <= 300:
+        return P
+    right, up = shapes.camera_basis(direction)
+    d = np.asarray(direction, dtype=float) / np.linalg.norm(direction)
+    x, y, z = P @ right, P @ up, P @ d
+    x, y = x - 0.5 * (x.max() + x.min()), y - 0.5 * (y.max() + y.min())
+    keep = set()
+    slabs = np.digitize(z, np.linspace(z.min(), z.max(), 4)[1:-1])
+    for a in np.linspace(0.0, 2.0 * np.pi, n_angles, endpoint=False):
+        score = np.cos(a) * x + np.sin(a) * y
+        for s in np.unique(slabs):
+            idx = np.where(slabs == s)[0]
+            keep.add(int(idx[np.argmax(score[idx])]))
+    return P[sorted(keep)]
+
+
+def surface_patch(tool_points_m, point_m, rotation, box_diag_m: float, *, thickness_m: float = 0.005,
+                  band: bool = False) -> tuple[np.ndarray, list[float]]:
+    """Centre (on the plane, m) and box dimensions [along R's x, along R's y, thickness] (m) of the
+    drawn contact surface: the recorded tool path projected on the plane, with a margin of
+    0.25 of the path's in-plane extent plus 6 % of the motion box's diagonal (at least 3 cm,
+    at most 30 cm) on every side; the workspace, not a plane filling the frame. ``band``: a
+    planar arm's wall across its plane, 2-5 cm wide across the plane."""
+    P = np.asarray(tool_points_m, dtype=float)
+    R = np.asarray(rotation, dtype=float)
+    u, w = R[:, 0], R[:, 1]
+    point = np.asarray(point_m, dtype=float)
+    a, b = (P - point) @ u, (P - point) @ w
+    extent = float(np.hypot(np.ptp(a), np.ptp(b)))
+    margin = float(np.clip(0.25 * extent + 0.06 * box_diag_m, 0.03, 0.3))
+    a0, a1, b0, b1 = a.min() - margin, a.max() + margin, b.min() - margin, b.max() + margin
+    center = point + 0.5 * (a0 + a1) * u + 0.5 * (b0 + b1) * w
+    width, height = float(a1 - a0), float(b1 - b0)
+    if band:
+        height = float(np.clip(0.2 * width, 0.02, 0.05))
+        center = point + 0.5 * (a0 + a1) * u + (float(np.mean(b))) * w
+    return center, [width, height, thickness_m]
 
 
 PLANAR_TILT_DEG = 8.0
@@ -277,15 +386,16 @@ def _clip(path: str, fps: float, tracks: list[dict]) -> dict:
 
 def build_scene(robot: RobotModel, trajectories: dict[str, Trajectory], *, environment: dict | None = None,
                 fps: float = 30.0, n_ellipsoids: int = 10, max_path_points: int = 400,
-                labels: dict[str, str] | None = None, joint_stiffness_nmprad=None) -> ViewerScene:
+                labels: dict[str, str] | None = None, aspect: float = 1.6) -> ViewerScene:
     """Record the meshcat scene for ``trajectories`` (keyed like ``"trial_001"``, or ``""``).
 
     The last key is the trial selected when the page opens. ``labels`` optionally renames
     trials on the page (e.g. ``{"trial_012": "trial 12 (best)"}``). ``environment`` is the
     resolved scenario's ``environment`` section (kind ``free``, ``plane``, ``moving_plane``
-    with ``point_m`` and ``normal``). ``joint_stiffness_nmprad`` ((n,) or (n, n), N·m/rad): a
-    controller's constant joint-space target stiffness, drawn as ellipsoids at the tool when the
-    trajectories log no Cartesian ``stiffness``. Raises :class:`ImpctlError` for an empty or
+    with ``point_m`` and ``normal``). Stiffness ellipsoids come from what the controller declared
+    and logged (:mod:`impctl.logged`): a Cartesian ``stiffness`` (constant, from its parameters, or
+    varying), or a ``joint_stiffness`` seen at the tool. ``aspect``: the width/height of the frame
+    the camera is fitted to (the page's window). Raises :class:`ImpctlError` for an empty or
     inconsistent input.
     """
     import pinocchio as pin
@@ -339,6 +449,9 @@ def build_scene(robot: RobotModel, trajectories: dict[str, Trajectory], *, envir
 
     vis["/Background"].set_property("top_color", BACKGROUND_TOP)
     vis["/Background"].set_property("bottom_color", BACKGROUND_BOTTOM)
+    # meshcat's world axes are 1 px lines in red/green/blue across the scene: hidden, so that
+    # only the paths carry those colours (the grid stays as the floor)
+    vis["/Axes"].set_property("visible", False)
 
     # --- sizes shared by every trial ------------------------------------------------------------
     all_pos = np.concatenate([np.asarray(t.tool_position, dtype=float) for t in trajectories.values()])
@@ -351,9 +464,15 @@ def build_scene(robot: RobotModel, trajectories: dict[str, Trajectory], *, envir
     scene_points = np.vstack([finite, robot_points]) if len(robot_points) else finite
     extent = float(np.linalg.norm(scene_points.max(axis=0) - scene_points.min(axis=0)))
     path_extent = float(np.linalg.norm(finite.max(axis=0) - finite.min(axis=0)))
-    # the camera frames a sphere of view_radius around the path; sizes follow it
+    # the motion's bounding box: every visual geometry's box over the played frames, and the paths;
+    # the camera frames it, the surface is sized from it
+    motion_bound = _motion_box(robot, visual_model, trajectories, finite)
+    box_lo, box_hi = motion_bound.min(axis=0), motion_bound.max(axis=0)
+    box_diag = float(np.linalg.norm(box_hi - box_lo))
+    # glyphs (ellipsoids, arrows) follow the path's neighbourhood; tubes follow the framed box, so
+    # that a path is a few pixels wide however much robot is around it
     view_radius = max(0.75 * path_extent, min(0.5 * extent, 0.22), 0.05)
-    tube_radius = float(np.clip(0.012 * view_radius, 0.0015, 0.008))
+    tube_radius = float(np.clip(0.005 * box_diag, 0.0015, 0.01))
 
     forces = np.concatenate([np.asarray(t.wrench_measured, dtype=float)[:, :3]
                              for t in trajectories.values()])
@@ -364,14 +483,11 @@ def build_scene(robot: RobotModel, trajectories: dict[str, Trajectory], *, envir
     force_scale = shapes.nice_number(arrow_target_m / max_force) if max_force > 1e-6 else 0.001
     min_force_n = max(1e-3, 0.02 * max_force)
 
-    stiff = {k: _stiffness_series(t, robot, joint_stiffness_nmprad) for k, t in trajectories.items()}
-    if joint_stiffness_nmprad is not None and any(K is not None for K, _ in stiff.values()):
-        notes.append("ellipsoids: the controller's constant joint target stiffness K_q seen at the tool, "
-                     "K = (J K_q⁻¹ Jᵀ)⁻¹ (N/m), along the path")
+    stiff = {k: _stiffness_series(t, robot) for k, t in trajectories.items()}
     stacks = [K for K, _ in stiff.values() if K is not None]
     ell_scale = None
     if stacks and n_ellipsoids:
-        ref_radius = max(0.35 * path_extent / max(n_ellipsoids, 1), 0.12 * view_radius)
+        ref_radius = max(0.35 * path_extent / max(n_ellipsoids, 1), 0.08 * view_radius)
         ref_radius = float(np.clip(ref_radius, 0.01, 0.1))
         try:
             ell_scale = shapes.ellipsoid_scale_n(np.concatenate(stacks), ref_radius)
@@ -384,6 +500,7 @@ def build_scene(robot: RobotModel, trajectories: dict[str, Trajectory], *, envir
     # --- environment ---------------------------------------------------------------------------
     plane_normal = _planar_normal(robot, q_first)  # a planar arm's plane, or None
     surface_pose = None
+    surface_corners = np.empty((0, 3))
     if kind in ("plane", "moving_plane", "varying_plane"):   # stiffness patches drawn as one plane
         try:
             if env.get("point_m") is not None:
@@ -403,20 +520,20 @@ def build_scene(robot: RobotModel, trajectories: dict[str, Trajectory], *, envir
         if not np.linalg.norm(normal) > 0:
             raise ImpctlError(f"viewer: environment normal must be non-zero, got {normal.tolist()}")
         normal = normal / np.linalg.norm(normal)
-        centroid = finite.mean(axis=0)
-        center = centroid - ((centroid - point) @ normal) * normal
-        size = float(np.clip(3.0 * path_extent + 0.15, 0.2, 1.0))  # m, a patch around the path
         thickness = 0.005
         R = shapes.plane_rotation(normal)
-        dims = [size, size, thickness]
-        if plane_normal is not None and abs(float(plane_normal @ normal)) < 1e-6:
+        band = plane_normal is not None and abs(float(plane_normal @ normal)) < 1e-6
+        if band:
             # a planar arm against a wall across its plane: a band along the plane (seen edge-on
             # from the camera, which looks along the arm's plane normal), not a wall filling the view
             u = np.cross(plane_normal, normal)
             R = np.column_stack([u / np.linalg.norm(u), plane_normal, normal])
-            dims = [size, float(np.clip(0.2 * size, 0.02, 0.05)), thickness]
+        center, dims = surface_patch(finite, point, R, box_diag, thickness_m=thickness, band=band)
         vis[SURFACE_NODE].set_object(mg.Box(dims), _color_material(mg, SURFACE_COLOR, opacity=0.55))
         surface_pose = (R, center - 0.5 * thickness * normal, normal)
+        half = 0.5 * np.asarray(dims[:2])
+        surface_corners = np.array([center + sa * half[0] * R[:, 0] + sb * half[1] * R[:, 1]
+                                    for sa in (-1, 1) for sb in (-1, 1)])
         vis[SURFACE_NODE].set_transform(shapes.transform(R, surface_pose[1]))
 
     # --- force arrow (one, animated per trial) ---------------------------------------------------
@@ -476,10 +593,10 @@ def build_scene(robot: RobotModel, trajectories: dict[str, Trajectory], *, envir
                             f"{_trial_label(key)}: ellipsoid at t = {traj.t[i]:.3f} s skipped: {exc}")
             cand = np.array(sorted(shapes_at), dtype=int)
             if len(cand):
-                # evenly in time, then thinned so that neighbours are at least one semi-axis apart
+                # evenly in time, then thinned so that neighbours barely overlap (1.5 semi-axes apart)
                 even = cand[shapes.subsample_indices(len(cand), max(n_ellipsoids, 2))][:n_ellipsoids]
                 spaced = shapes.spaced_indices(traj.tool_position, even,
-                                               [float(shapes_at[int(i)].radii_m.max()) for i in even])
+                                               [1.5 * float(shapes_at[int(i)].radii_m.max()) for i in even])
                 for i in spaced:
                     e = shapes_at[int(i)]
                     path = f"{node}/ellipsoids/e{drawn:02d}"
@@ -576,22 +693,21 @@ def build_scene(robot: RobotModel, trajectories: dict[str, Trajectory], *, envir
 
     # --- camera: the meshcat rig is rotated (three.js is y-up); the orbit target is the rig origin
     all_motion = np.vstack(motion_points)
-    # frame the path and the arm around it (the whole arm when it is small)
     path_center = 0.5 * (finite.min(axis=0) + finite.max(axis=0))
-    robot_center = 0.5 * (scene_points.min(axis=0) + scene_points.max(axis=0))
-    shift = 0.25 * (robot_center - path_center)
-    room = max(view_radius - 0.5 * path_extent, 0.0)
-    if np.linalg.norm(shift) > room:
-        shift *= room / np.linalg.norm(shift)
-    focus = path_center + shift
     base = robot_points[0] if len(robot_points) else np.zeros(3)
     if plane_normal is not None:  # a planar arm: seen along its plane's normal (a slight tilt for depth)
         direction = shapes.view_direction(all_motion, path_center - base, plane_normal=plane_normal,
                                           planar_tilt_deg=PLANAR_TILT_DEG)
+    elif surface_pose is not None and abs(float(surface_pose[2][2])) < WALL_MAX_NORMAL_Z:
+        # a wall: seen from its free side (where its normal points), obliquely, so that the robot
+        # stands in front of it and the path on it shows (not from behind the wall)
+        direction = shapes.view_direction(all_motion, surface_pose[2], side_deg=WALL_SIDE_DEG,
+                                          elevation_deg=WALL_ELEVATION_DEG)
     else:
         direction = shapes.view_direction(all_motion, path_center - base)
-    target, cam = shapes.camera_pose(np.vstack([focus - view_radius, focus + view_radius]) / 1.0,
-                                     direction=direction, margin=0.75)
+    # frame the motion (the corners of the robot's geometry boxes over the played frames, and the paths)
+    framed = np.vstack([motion_bound, surface_corners])
+    target, cam = shapes.fit_camera(framed, direction, aspect=aspect, fill=CAMERA_FILL)
     # three.js is y-up: meshcat's scene is rotated by −90° about x and its camera rig by +90°, so
     # the camera's local coordinates are three.js world coordinates (x, z, −y) of a z-up point.
     # The orbit target (three.js world) is set by the page's script: meshcat 0.3 has no command.
@@ -601,6 +717,7 @@ def build_scene(robot: RobotModel, trajectories: dict[str, Trajectory], *, envir
         commands=rec.commands, trials=trial_views, default_trial=default_key, fps=float(fps),
         ellipsoid_scale_n=ell_scale, force_scale_m_per_n=force_scale, tube_radius_m=tube_radius,
         camera_target_m=target, camera_position_m=cam, notes=notes,
+        frame_points_m=_extreme_points(framed, direction), view_direction=direction,
     )
 
 
@@ -642,14 +759,17 @@ _PAGE = """<!DOCTYPE html>
 <meta charset="utf-8">
 <title>{title}</title>
 <style>
-  body {{ margin: 0; font-family: sans-serif; }}
-  #meshcat-pane {{ width: 100vw; height: 100vh; overflow: hidden; }}
-  #impctl-panel {{ position: absolute; left: 8px; bottom: 8px; max-width: 30em; padding: 5px 9px;
-    background: rgba(255, 255, 255, 0.82); border-radius: 6px; font-size: 11px; color: #222; }}
-  #impctl-panel h1 {{ font-size: 13px; margin: 0 0 3px 0; }}
+  /* the 3-D view above, the legend below it (never over the scene, so nothing in it is hidden) */
+  html, body {{ height: 100%; }}
+  body {{ margin: 0; font-family: sans-serif; display: flex; flex-direction: column; }}
+  #meshcat-pane {{ flex: 1 1 auto; min-height: 0; width: 100vw; overflow: hidden; position: relative; }}
+  #impctl-panel {{ flex: 0 0 auto; padding: 4px 10px 5px 10px; background: #fff;
+    border-top: 1px solid #c8c8c8; font-size: 11px; color: #222; }}
+  #impctl-panel h1 {{ font-size: 13px; margin: 0 0 2px 0; display: inline-block; margin-right: 1em; }}
   #impctl-panel .sw {{ display: inline-block; width: 10px; height: 10px; margin-right: 5px;
     border: 1px solid #444; vertical-align: middle; }}
-  #impctl-panel ul {{ margin: 3px 0; padding-left: 0; list-style: none; }}
+  #impctl-panel ul {{ margin: 2px 0; padding-left: 0; list-style: none; columns: 2; column-gap: 2em; }}
+  #impctl-panel li {{ break-inside: avoid; }}
   #impctl-panel .note {{ color: #7a4b00; }}
   #impctl-panel .err {{ color: #b00; font-weight: bold; }}
 </style>
@@ -697,6 +817,15 @@ async function impctlDecode(c) {{
   return bytes;
 }}
 var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
+// meshcat sizes its canvas to the window's height (on load, resize and a new camera); here the
+// legend sits below the 3-D pane, so every default size is the pane's own
+(function () {{
+  const base = viewer.set_3d_pane_size.bind(viewer);
+  const pane = document.getElementById("meshcat-pane");
+  viewer.set_3d_pane_size = (w, h) => base(w === undefined ? pane.offsetWidth : w,
+                                           h === undefined ? pane.offsetHeight : h);
+  viewer.set_3d_pane_size();
+}})();
 function impctlSelect(key) {{
   for (const t of IMPCTL_DATA.trials) {{
     viewer.handle_command({{type: "set_property", path: "/meshcat/" + t.node, property: "visible",
@@ -712,6 +841,41 @@ function impctlSelect(key) {{
     t.n_ellipsoids + " ellipsoids";
 }}
 window.impctl.select = impctlSelect;
+// the camera frames the motion for this window's aspect ratio (impctl.viz.shapes.fit_camera):
+// three.js coordinates (y up), looking along -d; a point at depth z, offset (x, y) across the view
+// is inside the frame when the distance D >= z + |x| / tan(h/2) and D >= z + |y| / tan(v/2)
+function impctlFitCamera() {{
+  const f = IMPCTL_DATA.camera_fit;
+  if (!f || !f.points_three.length) return;
+  const V = viewer.camera.position.constructor;
+  const el = viewer.renderer.domElement;
+  const aspect = el.clientWidth / Math.max(el.clientHeight, 1);
+  const d = new V(f.direction_three[0], f.direction_three[1], f.direction_three[2]).normalize();
+  const hint = Math.abs(d.y) < 0.999 ? new V(0, 1, 0) : new V(0, 0, -1);
+  const right = new V().crossVectors(hint, d).normalize();
+  const up = new V().crossVectors(d, right);
+  const pts = f.points_three.map((p) => new V(p[0], p[1], p[2]));
+  const tv = Math.tan(viewer.camera.fov * Math.PI / 360) * f.fill, th = tv * aspect;
+  let x0 = Infinity, x1 = -Infinity, y0 = Infinity, y1 = -Infinity;
+  const c = new V();
+  for (const p of pts) {{
+    const x = p.dot(right), y = p.dot(up);
+    x0 = Math.min(x0, x); x1 = Math.max(x1, x); y0 = Math.min(y0, y); y1 = Math.max(y1, y);
+    c.add(p);
+  }}
+  c.multiplyScalar(1 / pts.length);
+  const target = c.clone().addScaledVector(right, 0.5 * (x0 + x1) - c.dot(right))
+                          .addScaledVector(up, 0.5 * (y0 + y1) - c.dot(up));
+  let dist = 0.1;
+  for (const p of pts) {{
+    const r = p.clone().sub(target);
+    const z = r.dot(d);
+    dist = Math.max(dist, z + Math.abs(r.dot(right)) / th, z + Math.abs(r.dot(up)) / tv, z + 0.05);
+  }}
+  viewer.controls.target.copy(target);
+  viewer.camera.position.copy(target.clone().addScaledVector(d, dist));
+  window.impctl.camera_fit = {{aspect: aspect, distance_m: dist}};
+}}
 const IMPCTL_ANIMATIONS = {{}};
 (async function () {{
   try {{
@@ -726,6 +890,7 @@ const IMPCTL_ANIMATIONS = {{}};
     window.impctl.apply_ms = performance.now() - t0;
     const ct = IMPCTL_DATA.camera_target_three;
     viewer.controls.target.set(ct[0], ct[1], ct[2]);
+    impctlFitCamera();
     viewer.controls.update();
     impctlSelect(IMPCTL_DATA.default_trial);
     const sel = document.getElementById("impctl-trial");
@@ -767,6 +932,9 @@ def scene_html(scene: ViewerScene, title: str = "", *, compress: bool = True) ->
         "camera_target_m": [float(x) for x in scene.camera_target_m],
         "camera_position_m": [float(x) for x in scene.camera_position_m],
         "camera_target_three": _three(scene.camera_target_m),
+        "notes": list(scene.notes),
+        "camera_fit": {"points_three": [_three(p) for p in scene.frame_points_m],
+                       "direction_three": _three(scene.view_direction), "fill": CAMERA_FILL},
     }
     commands = {"scene": [_pack(c, compress) for c in scene.commands],
                 "animations": {t.key: _pack(t.animation, compress) for t in scene.trials}}
@@ -790,7 +958,7 @@ def scene_html(scene: ViewerScene, title: str = "", *, compress: bool = True) ->
 def write_viewer_html(out_path: Path, robot: RobotModel, trajectories: dict[str, Trajectory], *,
                       environment: dict | None = None, title: str = "", labels: dict[str, str] | None = None,
                       fps: float = 30.0, n_ellipsoids: int = 10, compress: bool = True,
-                      joint_stiffness_nmprad=None) -> Path:
+                      ) -> Path:
     """Write the self-contained viewer page to ``out_path`` atomically; returns the path.
 
     trajectories: keyed like ``"trial_001"`` (the caller picks e.g. the first, best and last
@@ -798,7 +966,6 @@ def write_viewer_html(out_path: Path, robot: RobotModel, trajectories: dict[str,
     first. See :func:`build_scene` for ``environment`` and ``labels``.
     """
     scene = build_scene(robot, trajectories, environment=environment, fps=fps, n_ellipsoids=n_ellipsoids,
-                        joint_stiffness_nmprad=joint_stiffness_nmprad,
                         labels=labels)
     out_path = Path(out_path)
     atomic_write_text(out_path, scene_html(scene, title, compress=compress))
