@@ -523,7 +523,7 @@ def build_scene(robot: RobotModel, trajectories: dict[str, Trajectory], *, envir
         thickness = 0.005
         R = shapes.plane_rotation(normal)
         band = plane_normal is not None and abs(float(plane_normal @ normal)) < 1e-6
-        if band:
+        if band and plane_normal is not None:
             # a planar arm against a wall across its plane: a band along the plane (seen edge-on
             # from the camera, which looks along the arm's plane normal), not a wall filling the view
             u = np.cross(plane_normal, normal)
