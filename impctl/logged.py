@@ -41,6 +41,8 @@ FRICTION_ERROR_TORQUE = "friction_error_torque"
 """(nv,) N·m: Roveda's error function E (eqs. (3)-(5)), the friction learners' signal."""
 FRICTION_RESIDUAL_TORQUE = "friction_residual_torque"
 """(nv,) N·m: E mapped back through the inertia shaping (the friction residual estimate)."""
+GAMMA_EIGENVALUES = "gamma_eigenvalues"
+"""(3,) N/(m·s): every eigenvalue of Duan's Γ (eq. (28)), ascending; all < 0: the condition holds."""
 GAMMA_MAX_EIG = "gamma_max_eig"
 """() N/(m·s): the largest eigenvalue of Duan's Γ (eq. (28)); < 0: the stability condition holds."""
 TRAINING_SIGNAL = "training_signal"
@@ -66,6 +68,7 @@ ROLES = (
     FRICTION_ERROR_TORQUE,
     FRICTION_RESIDUAL_TORQUE,
     GAMMA_MAX_EIG,
+    GAMMA_EIGENVALUES,
     SLIDING_VARIABLE,
     SWITCHING_TORQUE,
     TRAINING_SIGNAL,

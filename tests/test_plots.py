@@ -205,12 +205,12 @@ def test_learning_run_gives_the_paper_layouts(tmp_path):
     assert figs["damping_profile.png"].axes[1].get_ylabel() == "D_y (N·s/m)"
     # Duan Fig. 10
     assert figs["gamma_eigenvalues.png"].axes[0].lines[0].get_ydata() == pytest.approx(-1.0 - T)
-    # Li/Ge Figs. 2-9: w per axis on top, desired and actual positions below
+    # Li/Ge Figs. 2-9: w of every joint in one panel on top, desired and actual positions below
     ifig = figs["impedance_error_trial_008.png"]
     assert ifig.axes[0].lines[0].get_ydata() == pytest.approx(w[:, 0])
-    assert ifig.axes[1].lines[0].get_ydata() == pytest.approx(w[:, 1])
-    assert ifig.axes[0].get_ylabel() == "w, joint 1 (N·m)"  # as many components as joints
-    pos = [line.get_ydata() for line in ifig.axes[2].lines] if len(ifig.axes) == 4 else None
+    assert ifig.axes[0].lines[1].get_ydata() == pytest.approx(w[:, 1])
+    assert ifig.axes[0].get_ylabel() == "impedance error (N·m)"  # as many components as joints
+    pos = [line.get_ydata() for line in ifig.axes[1].lines] if len(ifig.axes) == 3 else None  # w, x, y
     assert pos is not None and np.array_equal(pos[1], trajs["trial_008"].tool_position[:, 0])
     # Roveda Fig. 5: Gp and xi against k
     gfig = figs["learned_gains.png"]

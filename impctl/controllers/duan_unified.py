@@ -70,7 +70,15 @@ from ..duan.variable_impedance import (
     learn_impedance_profile,
 )
 from ..exceptions import InvalidGains, ScenarioError, SimulationDiverged
-from ..logged import DAMPING, DESIRED_TOOL_POSITION, GAMMA_MAX_EIG, STIFFNESS, TASK_POSITION_ERROR, Logged
+from ..logged import (
+    DAMPING,
+    DESIRED_TOOL_POSITION,
+    GAMMA_EIGENVALUES,
+    GAMMA_MAX_EIG,
+    STIFFNESS,
+    TASK_POSITION_ERROR,
+    Logged,
+)
 from .base import Command, Controller, ControllerContext
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -209,6 +217,8 @@ class DuanUnified(Controller):
         Logged("stiffness", (3, 3), "N/m", "K(t) learned from the force covariance (eq. (16))", role=STIFFNESS),
         Logged("damping", (3, 3), "N·s/m", "B(t) = γ √K (eq. (20))", role=DAMPING),
         Logged("gamma_max_eig", (), "N/(m·s)", "largest eigenvalue of Γ (eq. (28))", role=GAMMA_MAX_EIG),
+        Logged("gamma_eigenvalues", (3,), "N/(m·s)", "every eigenvalue of Γ (eq. (28)), ascending (Fig. 10)",
+               role=GAMMA_EIGENVALUES),
         Logged("task_inertia", (3, 3), "kg", "the robot's task-space inertia Λ(q) = (J M⁻¹ Jᵀ)⁻¹"),
     )
 
@@ -323,6 +333,7 @@ class DuanUnified(Controller):
         info["stiffness"] = K
         info["damping"] = B
         info["gamma_max_eig"] = gmax
+        info["gamma_eigenvalues"] = self.profile.gamma_eigenvalues_at(t)
         info["task_inertia"] = Lam
         return Command(tau, info)
 

@@ -214,7 +214,8 @@ class StabilityReport:
     """Result of the Duan (23)/(28) check along a profile.
 
     gamma_max_eig (N,): largest eigenvalue of Γ_q (N/m/s); cond_a_min_eig: smallest eigenvalue of
-    −α²M + αB_q + K_q (23a, N/m); cond_b_max_eig: largest of αM − B_q (23b, N·s/m).
+    −α²M + αB_q + K_q (23a, N/m); cond_b_max_eig: largest of αM − B_q (23b, N·s/m);
+    gamma_eigenvalues (N, 3): every eigenvalue of Γ_q, ascending (Duan Fig. 10 plots them all).
     """
 
     alpha: float
@@ -222,6 +223,7 @@ class StabilityReport:
     cond_a_min_eig: np.ndarray
     cond_b_max_eig: np.ndarray
     t: np.ndarray
+    gamma_eigenvalues: np.ndarray | None = None
 
     @property
     def passed(self) -> bool:
@@ -257,9 +259,11 @@ def stability_check(t, K, B, M, alpha: float) -> StabilityReport:
     if not alpha > 0:
         raise InvalidGains(f"alpha must be > 0 1/s, got {alpha}")
     G = gamma_matrices(t, K, B, alpha)
+    eig = np.linalg.eigvalsh(0.5 * (G + np.swapaxes(G, -1, -2)))
     return StabilityReport(
         alpha=float(alpha),
-        gamma_max_eig=np.linalg.eigvalsh(0.5 * (G + np.swapaxes(G, -1, -2)))[:, -1],
+        gamma_max_eig=eig[:, -1],
+        gamma_eigenvalues=eig,
         cond_a_min_eig=np.linalg.eigvalsh(-alpha**2 * M + alpha * np.asarray(B) + np.asarray(K))[:, 0],
         cond_b_max_eig=np.linalg.eigvalsh(alpha * M - np.asarray(B))[:, -1],
         t=np.asarray(t, dtype=float),
@@ -283,9 +287,11 @@ def executed_loop_check(t, K, B, task_inertia) -> StabilityReport:
                           f"{Lam.shape}, {K.shape}, {B.shape}")
     alpha = float(np.linalg.eigvalsh(B).min() / np.linalg.eigvalsh(Lam)[:, -1].max())
     G = gamma_matrices(t, K, B, alpha)
+    eig = np.linalg.eigvalsh(0.5 * (G + np.swapaxes(G, -1, -2)))
     return StabilityReport(
         alpha=alpha,
-        gamma_max_eig=np.linalg.eigvalsh(0.5 * (G + np.swapaxes(G, -1, -2)))[:, -1],
+        gamma_max_eig=eig[:, -1],
+        gamma_eigenvalues=eig,
         cond_a_min_eig=np.linalg.eigvalsh(-alpha**2 * Lam + alpha * B + K)[:, 0],
         cond_b_max_eig=np.linalg.eigvalsh(alpha * Lam - B)[:, -1],
         t=np.asarray(t, dtype=float),
@@ -363,6 +369,16 @@ class ImpedanceProfile:
         K = (1 - w) * self.stiffness[i] + w * self.stiffness[i + 1]
         B = (1 - w) * self.damping[i] + w * self.damping[i + 1]
         return K, B, float(self.report.gamma_max_eig[i])
+
+    def gamma_eigenvalues_at(self, time_s: float) -> np.ndarray:
+        """Every eigenvalue of Γ (eq. (28), N/(m·s), ascending) at the sample :meth:`at` uses for
+        its max eigenvalue (NaN when the report carries none)."""
+        eig = self.report.gamma_eigenvalues
+        if eig is None:
+            return np.full(3, np.nan)
+        t = self.t
+        i = 0 if time_s <= t[0] else len(t) - 1 if time_s >= t[-1] else int(np.searchsorted(t, time_s, "right")) - 1
+        return np.asarray(eig[i], dtype=float)
 
 
 ON_UNSTABLE = ("refuse", "clamp", "accept")

@@ -11,16 +11,18 @@ Generic, for any run:
 
 In the layout of the papers, when the data is present:
 - ``impedance_error_<trial>.png``: impedance error and positions at the first, best and last
-  trials and every 10th kept one (Li & Ge, Figs. 2–9 show k = 1, 10, 30: top row w per axis,
-  bottom row actual and desired positions); needs the logged role ``impedance_error`` (and uses
-  ``task_position_error``). Logged quantities are found by their role (:mod:`impctl.logged`).
+  trials and every 10th kept one (Li & Ge, Figs. 2–9 show k = 1, 10, 30, stacked over time as
+  in the paper: w of every joint in one panel, then desired and actual x, then y); needs the
+  logged role ``impedance_error`` (and uses ``task_position_error``). Logged quantities are found by their role (:mod:`impctl.logged`).
 - ``interaction_force_trials.png``: interaction force through trials (Roveda et al., Fig. 6).
 - ``learned_gains.png``: learned force-tracking gain G_p and damping ratio ξ through trials
   (Roveda et al., Fig. 5); needs per-trial metrics ``Gp`` and ``xi``.
+- ``reward_per_trial.png``: the friction learner's reward P (eq. (10), N·m) through the trials
+  with the optimal trial marked (Roveda et al., Fig. 4); needs the per-trial metric ``P``.
 - ``stiffness_profile.png`` / ``damping_profile.png``: variable stiffness and damping in x, y, z
   (Duan et al., Figs. 8–9); need the logged roles ``stiffness`` and ``damping`` ((N, 3, 3) or (N, 6, 6)).
-- ``gamma_eigenvalues.png``: the largest eigenvalue of Γ over time (Duan et al., Fig. 10, eq. (28));
-  needs the logged role ``gamma_max_eig`` ((N,) or (N, k)).
+- ``gamma_eigenvalues.png``: the eigenvalues of Γ over time (Duan et al., Fig. 10, eq. (28));
+  needs the logged role ``gamma_eigenvalues`` ((N, 3)) or else ``gamma_max_eig`` (the largest).
 - ``jung_hsia_tracking_<trial>.png``: position error, training signal v (9) and NN output Φ per
   axis (Jung & Hsia); needs the logged roles ``training_signal`` and ``nn_output``.
 - ``jung_hsia_force_<trial>.png``: pressing force vs f_d and k̂_e vs the true k_e (Jung & Hsia
@@ -402,7 +404,11 @@ def figure_metrics_per_trial(summary: dict):
 # --------------------------------------------------------------------------------------------
 
 def figure_impedance_error(key: str, traj: Trajectory):
-    """Li & Ge, Figs. 2–9: impedance error per axis (top) and actual/desired positions (bottom)."""
+    """Li & Ge, Figs. 2–9 ("impedance error, actual trajectory and desired trajectory at k = …"),
+    stacked over time as in the paper: the impedance error w (eq. (8)) of every joint in one panel
+    (N·m; the paper's w1, w2), then one panel per moving axis with the desired (dashed) and the
+    actual position (m; joint angles in rad for a joint reference). The paper's time axis is in
+    units of 0.01 s; here it is in s."""
     found = logged.find(traj, logged.IMPEDANCE_ERROR)
     if found is None or not len(traj):
         return None
@@ -425,28 +431,21 @@ def figure_impedance_error(key: str, traj: Trajectory):
         actual, desired = traj.q[:, :dims], traj.desired_position[:, :dims]
         unit, names = "rad", tuple(f"q{i + 1}" for i in range(dims))
     p_shown = moving_axes([actual, desired], dims)
-    cols = max(len(w_shown), len(p_shown))
-    fig, axs = _figure(2, cols, size=(3.6 * cols + 0.8, 5.6))
-    for i in range(cols):
-        ax = axs[0, i]
-        if i < len(w_shown):
-            c = w_shown[i]
-            label = f"joint {c + 1}" if joint_w else AXES[c]
-            ax.plot(traj.t, w[:, c], lw=1.2, color="C2", label="impedance error w")
-            ax.set_ylabel(f"w, {label} ({w_unit})")
-            ax.grid(True, alpha=0.3)
-        else:
-            ax.set_visible(False)
-        ax = axs[1, i]
-        if i < len(p_shown):
-            c = p_shown[i]
-            ax.plot(traj.t, desired[:, c], "k--", lw=1.0, label="desired")
-            ax.plot(traj.t, actual[:, c], lw=1.4, color="C0", label="actual")
-            ax.set_ylabel(f"{names[c]} ({unit})")
-            ax.grid(True, alpha=0.3)
-        else:
-            ax.set_visible(False)
-        axs[1, i].set_xlabel("time (s)")
+    rows = 1 + len(p_shown)
+    fig, axs = _figure(rows, 1, size=(7.5, 1.9 * rows + 1.2))
+    ax = axs[0, 0]
+    for n, c in enumerate(w_shown):
+        label = f"w{c + 1}" if joint_w else f"w_{AXES[c]}"
+        ax.plot(traj.t, w[:, c], lw=1.2, ls=_LS[n % 4], color=f"C{2 + n}", label=label)
+    ax.set_ylabel(f"impedance error ({w_unit})")
+    ax.grid(True, alpha=0.3)
+    for r, c in enumerate(p_shown, start=1):
+        ax = axs[r, 0]
+        ax.plot(traj.t, desired[:, c], "k--", lw=1.0, label="desired")
+        ax.plot(traj.t, actual[:, c], lw=1.4, color="C0", label="actual")
+        ax.set_ylabel(f"{names[c]} position ({unit})")
+        ax.grid(True, alpha=0.3)
+    axs[-1, 0].set_xlabel("time (s)")
     _figure_legend(fig, [ax for ax in axs.ravel() if ax.get_visible()])
     fig.suptitle(f"Impedance error, actual and desired trajectory at {_label(key)}")
     return fig
@@ -495,6 +494,28 @@ def figure_learned_gains(summary: dict):
     return fig
 
 
+def figure_reward(summary: dict):
+    """Roveda et al., Fig. 4: the friction learner's reward P (eq. (10), N·m) through the trials,
+    the optimal (best) trial marked (the paper's k_opt)."""
+    series = _numeric_metric_series(summary.get("trials") or [])
+    if "P" not in series:
+        return None
+    ks, vs = series["P"]
+    fig, axs = _figure(1, 1, size=(7.0, 3.6))
+    ax = axs[0, 0]
+    ax.plot(ks, vs, "o-", ms=3, label="reward P (10)")
+    best = (summary.get("metrics") or {}).get("best_trial")
+    if best in list(ks):
+        ax.plot([best], [vs[list(ks).index(best)]], "r*", ms=11, label=f"optimal trial k_opt = {best}")
+    ax.set_ylabel(f"reward P ({metric_unit('P') or DIMENSIONLESS})")
+    ax.set_xlabel("trial k")
+    ax.grid(True, alpha=0.3)
+    _integer_ticks(ax)
+    _figure_legend(fig, [ax])
+    fig.suptitle("Reward function P through the learning procedure")
+    return fig
+
+
 def _diag_series(values) -> np.ndarray | None:
     a = np.asarray(values, dtype=float)
     if a.ndim == 3 and a.shape[1] == a.shape[2] and a.shape[1] >= 2:
@@ -532,9 +553,21 @@ def figure_profile(trajectories: dict[str, Trajectory], role: str, symbol: str, 
     return fig
 
 
+def _gamma_series(traj: Trajectory) -> np.ndarray | None:
+    """(N, m) eigenvalues of Γ: every one (role ``gamma_eigenvalues``) or else the largest."""
+    for role in (logged.GAMMA_EIGENVALUES, logged.GAMMA_MAX_EIG):
+        found = logged.find(traj, role)
+        if found is not None and len(found) == len(traj) and np.isfinite(found).any():
+            g = np.asarray(found, dtype=float)
+            return g.reshape(len(g), -1)
+    return None
+
+
 def figure_gamma_eigenvalues(trajectories: dict[str, Trajectory], summary: dict | None = None):
-    """Duan et al., Fig. 10: eigenvalues of Γ (eq. (28)) over time; < 0: the stability condition holds."""
-    trajs = {k: t for k, t in trajectories.items() if logged.find(t, logged.GAMMA_MAX_EIG) is not None and len(t)}
+    """Duan et al., Fig. 10 ("the evolution of the eigenvalues in Eq. (28)"): every eigenvalue of
+    Γ over time (λ1 ≤ λ2 ≤ λ3, or only the largest when a controller logs only that); all < 0:
+    the stability condition holds."""
+    trajs = {k: t for k, t in trajectories.items() if len(t) and _gamma_series(t) is not None}
     if not trajs:
         return None
     style = TrialStyle(trajs, summary)
@@ -542,16 +575,15 @@ def figure_gamma_eigenvalues(trajectories: dict[str, Trajectory], summary: dict 
     ax = axs[0, 0]
     styles = ("-", "--", "-.", ":")
     for name in style.order(trajs):
-        g = np.asarray(logged.find(trajs[name], logged.GAMMA_MAX_EIG), dtype=float)
-        g = g.reshape(len(g), -1)
+        g = _gamma_series(trajs[name])
+        assert g is not None  # filtered above
         for c in range(g.shape[1]):
             kw = style.line(name, ls=styles[c % len(styles)])
-            if g.shape[1] > 1:
-                kw["label"] = f"λ{c + 1}" + (f", {kw['label']}" if kw["label"] else "")
+            kw["label"] = (f"λ{c + 1}" if g.shape[1] > 1 else "λ_max") + (f", {kw['label']}" if kw["label"] else "")
             ax.plot(trajs[name].t, g[:, c], **kw)
     ax.axhline(0.0, color="k", lw=0.8)
     ax.set_xlabel("time (s)")
-    ax.set_ylabel("eigenvalue of Γ (N/(m·s))")
+    ax.set_ylabel("eigenvalues of Γ (N/(m·s))")
     ax.grid(True, alpha=0.3)
     style.finish(fig, axs)
     fig.suptitle("Eigenvalues of Γ for the variable stiffness and damping (stable when < 0)")
@@ -681,7 +713,7 @@ def figure_huang_chien(key: str, traj: Trajectory):
         w = np.asarray(weights, dtype=float)
         for j, label in enumerate(("‖Ŵ_D‖", "‖Ŵ_C‖", "‖Ŵ_g‖", "‖Ŵ_h‖", "‖Ŵ_f‖")[: w.shape[1]]):
             ax.plot(traj.t, w[:, j], lw=1.2, ls=_LS[j % 4], label=label)
-        ax.set_ylabel("weight norm")
+        ax.set_ylabel("Frobenius norm (entries' units)")
         ax.set_title("FAT weight norms (Frobenius)", fontsize=9)
     axs[-1, 0].set_xlabel("time (s)")
     for ax in axs[:, 0]:
@@ -723,6 +755,7 @@ def _figure_makers(summary: dict, trajectories: dict[str, Trajectory]):
                lambda key=key, traj=traj: figure_huang_chien(key, traj))
     yield "interaction_force_trials.png", lambda: figure_interaction_force_trials(trajectories, summary)
     yield "learned_gains.png", lambda: figure_learned_gains(summary)
+    yield "reward_per_trial.png", lambda: figure_reward(summary)
     yield "stiffness_profile.png", lambda: figure_profile(trajectories, logged.STIFFNESS, "K", "N/m",
                                                           "Variable stiffness profiles", summary)
     yield "damping_profile.png", lambda: figure_profile(trajectories, logged.DAMPING, "D", "N·s/m",
