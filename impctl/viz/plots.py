@@ -13,7 +13,8 @@ In the layout of the papers, when the data is present:
 - ``impedance_error_<trial>.png``: impedance error and positions at the first, best and last
   trials and every 10th kept one (Li & Ge, Figs. 2–9 show k = 1, 10, 30, stacked over time as
   in the paper: w of every joint in one panel, then desired and actual x, then y); needs the
-  logged role ``impedance_error`` (and uses ``task_position_error``). Logged quantities are found by their role (:mod:`impctl.logged`).
+  logged role ``impedance_error`` (and uses ``task_position_error``). Logged quantities are
+  found by their role (:mod:`impctl.logged`).
 - ``interaction_force_trials.png``: interaction force through trials (Roveda et al., Fig. 6).
 - ``learned_gains.png``: learned force-tracking gain G_p and damping ratio ξ through trials
   (Roveda et al., Fig. 5); needs per-trial metrics ``Gp`` and ``xi``.
