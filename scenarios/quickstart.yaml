@@ -44,8 +44,10 @@ simulation:
   duration_s: 3.0
   physics_dt_s: 0.001
   control_dt_s: 0.001
-  integrator: rk4    # tool path within 2.0e-6 m vs RK4 at h/8 over trial 1, benchmarks/integrator_choice.py
-                     # (semi-implicit Euler: 9.1e-5 m)
+  integrator: semi_implicit_euler    # the closed-loop speed benchmark's scenario (bench_closed_loop.py and its
+                                     # hand-written loop are semi-implicit Euler); its cost in accuracy, measured
+                                     # against RK4 at h/8 (benchmarks/integrator_choice.py): tool path within
+                                     # 9.1e-5 m (RK4: 2.0e-6 m), force RMS error -0.9 %, the same steady 10.03 N
 outputs:
   plots: true
   viewer: true

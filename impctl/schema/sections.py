@@ -594,7 +594,7 @@ class Rates(Section):
       a configuration-dependent M(q) (the same swing drifts by 4.7 J). With
       ``friction_integration: implicit`` it is stable under stiff joint friction at 1 ms: the
       choice of the Roveda scenarios (and of Duan's doll box, whose force pulses leave both
-      integrators first order).
+      integrators first order, and of the quickstart, the closed-loop speed benchmark's scenario).
 
     A flexible-joint plant (``plant.transmission``/``motor``) advances itself (RK4 splitting,
     :mod:`impctl.sim.flexible`) whatever ``integrator`` says.
