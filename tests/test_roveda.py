@@ -274,6 +274,30 @@ def test_least_squares_fit_recovers_the_model_it_fits():
     assert cost < 1e-6 * np.sum(np.mean(Y**2, axis=0))   # (N·m)², relative to the signal power
 
 
+def test_least_squares_learner_filters_joint_velocity_noise_before_the_fit():
+    # one joint moving a slow sine (8 s period, the V-A time scale) with a noisy measured velocity
+    # (0.05 rad/s): the fit on the raw samples is biased (errors in the variables), the default
+    # zero-phase low-pass (signal_filter_cutoff_hz 5 Hz) recovers the friction the joint saw
+    rng = np.random.default_rng(0)
+    t = np.arange(1000) * DT
+    v_true = (0.3 * np.sin(2 * np.pi * t / 8.0))[:, None]
+    truth = np.array([[3.5, 1.0, 1.0, 100.0]])
+    Y = exponential_from_matrix(truth).torque_many(v_true)
+    v_meas = v_true + rng.normal(0.0, 0.05, v_true.shape)
+    errors = {}
+    for cutoff in (None, 5.0):
+        lrn = FrictionLeastSquaresLearner(_learner_ctx(1), signal_filter_cutoff_hz=cutoff, patience_sigma=None)
+        lrn.prepare(_FrictionSink(), 1)
+        traj = _fake_trajectory(Y, mapped=Y)
+        traj.v_measured = v_meas
+        lrn.update(1, traj)
+        fitted = exponential_from_matrix(lrn.next_F).torque_many(v_true)
+        errors[cutoff] = float(np.sqrt(np.mean((fitted - Y) ** 2)))   # N·m at the TRUE velocity
+    assert errors[5.0] < 0.05 and errors[5.0] < 0.5 * errors[None], errors
+    with pytest.raises(ImpctlError, match="signal_filter_cutoff_hz"):
+        FrictionLeastSquaresLearner(_learner_ctx(1), signal_filter_cutoff_hz=100.0)  # above Nyquist (62.5 Hz)
+
+
 # ------------------------------------------------------------------------------ friction closed loop
 
 

@@ -15,14 +15,15 @@ class QFilter:
     Profiles are arrays (N, ...) over the N samples of a trial.
     """
 
-    def __init__(self, cutoff_hz: float | None, order: int, control_dt_s: float, label: str = "learner.params"):
+    def __init__(self, cutoff_hz: float | None, order: int, control_dt_s: float, label: str = "learner.params",
+                 key: str = "q_filter_cutoff_hz"):
         from scipy.signal import butter  # deferred: heavy SciPy import
         self.coefficients = None
         if cutoff_hz is None:
             return
         nyquist = 0.5 / control_dt_s
         if not 0 < cutoff_hz < nyquist:
-            raise ImpctlError(f"{label}.q_filter_cutoff_hz must be in (0, {nyquist:g}) Hz, got {cutoff_hz}")
+            raise ImpctlError(f"{label}.{key} must be in (0, {nyquist:g}) Hz, got {cutoff_hz}")
         if int(order) < 1:
             raise ImpctlError(f"{label}.q_filter_order must be >= 1, got {order}")
         self.coefficients = butter(int(order), cutoff_hz / nyquist)

@@ -53,6 +53,14 @@ Three learners, all driven by :func:`impctl.learning.runner.run_trials`:
     (``signal="E"``) over-compensates the wrist and diverges (measured: see the benchmark).
     The paper's rule takes ``signal="mapped"`` too (our variant; default "E").
 
+    Joint-sensor noise (issue #14, benchmarks/learner_noise.py): the fit regresses on the
+    MEASURED q̇, so velocity noise biases it (errors in the variables: the viscous slope is
+    attenuated, the Coulomb step smeared) and the pose noise in E adds to the residual. Before
+    the fit, V and the samples are low-passed without phase lag (Butterworth, ``filtfilt``,
+    ``signal_filter_cutoff_hz``, default 5 Hz; the V-A motion is a cycloid of 8 s, its velocity
+    lies below 1 Hz; null fits the raw samples). Both are filtered with the same filter, so the
+    pairs (V, Y) stay aligned in time.
+
 ``roveda_force_tracking`` — :class:`RovedaForceTrackingLearner`, section IV, eqs. (14)–(24)
     Needs :class:`~impctl.controllers.roveda.RovedaForceTrackingImpedance` (set-point law (15),
     G_d by (20)). After each trial, from the logged pressing force f(t):
@@ -411,7 +419,8 @@ class FrictionLeastSquaresLearner(_FrictionLearnerBase):
     (weight of ‖(θ − θ_k)/scale‖², relative to the number of samples); relaxation (fraction of the
     fitted change applied, (0, 1]); reduction_lambda, tolerance_rho_nm, patience_sigma,
     max_iterations_n, divergence_ratio, smoothing_velocity_radps, literal_eq25 as in
-    ``roveda_friction``; signal ("mapped" default, or "E"). Metrics: iteration, P, R, F_p
+    ``roveda_friction``; signal ("mapped" default, or "E"); signal_filter_cutoff_hz (Hz or null:
+    the zero-phase low-pass of the fit's samples, see the module docstring). Metrics: iteration, P, R, F_p
     (used), diverged, fit_cost_nm2 (sum over joints of the mean squared fit residual, ridge
     included), P_E and P_mapped.
     """
@@ -424,9 +433,16 @@ class FrictionLeastSquaresLearner(_FrictionLearnerBase):
                  relaxation: float = 1.0, reduction_lambda: float = 0.5, tolerance_rho_nm: float = 0.0,
                  patience_sigma: int | None = 5, max_iterations_n: int | None = None,
                  divergence_ratio: float = 2.0, smoothing_velocity_radps: float = 0.01,
-                 literal_eq25: bool = False, signal: str = "mapped"):
+                 literal_eq25: bool = False, signal: str = "mapped",
+                 signal_filter_cutoff_hz: float | None = 5.0):
         super().__init__(context, tolerance_rho_nm, patience_sigma, max_iterations_n, divergence_ratio,
                          reduction_lambda, smoothing_velocity_radps, literal_eq25, signal)
+        from .qfilter import QFilter
+
+        if signal_filter_cutoff_hz is not None:
+            _check_positive("signal_filter_cutoff_hz", signal_filter_cutoff_hz)
+        self.sample_filter = QFilter(signal_filter_cutoff_hz, 2, context.control_dt_s,
+                                     key="signal_filter_cutoff_hz")
         self.eta4_init = _check_positive("eta4_init_s_per_rad", eta4_init_s_per_rad, allow_zero=True)
         self.ridge = _check_positive("ridge", ridge, allow_zero=True)
         self.relax = _check_positive("relaxation", relaxation, upper=1.0)
@@ -474,7 +490,8 @@ class FrictionLeastSquaresLearner(_FrictionLearnerBase):
             F = self.used[k]
             h_hat = self.model_of(F).torque_many(V) if np.any(F) else np.zeros_like(E)
             Y = E + h_hat                                # ≈ h_f(q̇(t)): the friction this trial saw
-            theta, cost = self.fit(V, Y, F)
+            # zero-phase low-pass of both (joint-sensor noise; our addition, module docstring)
+            theta, cost = self.fit(self.sample_filter(V), self.sample_filter(Y), F)
             self.next_F = np.maximum(F + self.relax * (theta - F), 0.0)
         self._track_best(k, diverged, P)
         out = {"iteration": k - 1, "P": P, "R": R.tolist(), "F_p": self.used[k].tolist(),
