@@ -24,6 +24,9 @@ DESIRED_TOOL_POSITION = "desired_tool_position"
 """(3,) m, world: the controller's own desired tool path when it generates one (Duan's DS)."""
 STIFFNESS = "stiffness"
 """(k, k) N/m: the translational stiffness the controller renders (viewer ellipsoid, plots)."""
+JOINT_STIFFNESS = "joint_stiffness"
+"""(nv, nv) N·m/rad: a joint-space target stiffness (Li & Ge's G_d, eq. (7)); the viewer draws it
+at the tool as K = (J K_q⁻¹ Jᵀ)⁻¹ (N/m)."""
 DAMPING = "damping"
 """(k, k) N·s/m: the translational damping the controller renders."""
 IMPEDANCE_ERROR = "impedance_error"
@@ -38,6 +41,8 @@ FRICTION_ERROR_TORQUE = "friction_error_torque"
 """(nv,) N·m: Roveda's error function E (eqs. (3)-(5)), the friction learners' signal."""
 FRICTION_RESIDUAL_TORQUE = "friction_residual_torque"
 """(nv,) N·m: E mapped back through the inertia shaping (the friction residual estimate)."""
+GAMMA_EIGENVALUES = "gamma_eigenvalues"
+"""(3,) N/(m·s): every eigenvalue of Duan's Γ (eq. (28)), ascending; all < 0: the condition holds."""
 GAMMA_MAX_EIG = "gamma_max_eig"
 """() N/(m·s): the largest eigenvalue of Duan's Γ (eq. (28)); < 0: the stability condition holds."""
 TRAINING_SIGNAL = "training_signal"
@@ -54,6 +59,7 @@ SWITCHING_TORQUE = "switching_torque"
 ROLES = (
     DESIRED_TOOL_POSITION,
     STIFFNESS,
+    JOINT_STIFFNESS,
     DAMPING,
     IMPEDANCE_ERROR,
     TASK_POSITION_ERROR,
@@ -62,6 +68,7 @@ ROLES = (
     FRICTION_ERROR_TORQUE,
     FRICTION_RESIDUAL_TORQUE,
     GAMMA_MAX_EIG,
+    GAMMA_EIGENVALUES,
     SLIDING_VARIABLE,
     SWITCHING_TORQUE,
     TRAINING_SIGNAL,
