@@ -16,6 +16,14 @@ actuation delay and rotational target inertia, this prints:
 - floor / P_E(0): a lower bound of any learner's P_best / P(0) (the acceptance bar is 0.5).
 
 Run: ``.venv/bin/python benchmarks/roveda_envelope.py``. Setup as ``roveda_reproduction.py``.
+
+Measured (issue #12), delay 1 / 0 periods, M_rot = 5 kg·m²: floor / P_E(0) = 0.714 / 0.601 on the
+bare UR10 (eig Λ M⁻¹ K rot 0.026, 0.30, 0.67 N·m/rad), 0.102 / 0.076 with 0.01 kg·m² armature,
+0.086 / 0.081 with 0.03, 0.193 / 0.183 with 0.1 (4.8–5.5 N·m/rad). A rotational target inertia
+near the bare wrist's (M_rot = 0.05 kg·m²) lowers the floor to 0.255 P_E(0) without delay but
+raises it to 2.0 P_E(0) with the 8 ms delay: on the bare robot no M_rot meets the 0.5 bar at 125 Hz
+with a one-period delay. The rule itself (roveda_reproduction.py --part friction, 40 iterations):
+P_best / P(0) = 0.977 (bare), 0.930 (0.01 kg·m²), 0.520 (0.1 kg·m², k_opt = 16).
 """
 
 from __future__ import annotations

@@ -9,6 +9,11 @@
 # stiff against the bare wrist (M66 = 5.7e-4 kg m^2), so the simulator integrates it implicitly
 # (simulation.friction_integration: implicit, the default; see impctl/sim/plant.py) and runs at 1 ms.
 # Until issue #12 the scenario added 0.1 kg m^2 of armature per joint and ran physics at 0.25 ms.
+# Measured on this bare robot (benchmarks/roveda_envelope.py, roveda_reproduction.py): the V-A impedance's
+# rotational target inertia (5 kg m^2) against the wrist's 5e-4..1.3e-2 kg m^2 leaves the loop 0.03-0.7 N m/rad
+# stiff against unmodelled joint torques, so even the TRUE friction compensated keeps P_E at 0.71 P(0)
+# (0.60 without the delay): Roveda's P_best/P(0) <= 0.5 cannot be met here (the rule: 0.977). With 0.01 kg m^2
+# of armature the floor is 0.10 P(0) (rule 0.93 in 40 iterations), with 0.1 kg m^2 0.19 (rule 0.52).
 name: ur10_friction_learning
 description: Roveda III / V-A — friction parameters learned over repetitions of a free x motion (UR10)
 seed: 0
