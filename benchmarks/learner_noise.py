@@ -19,6 +19,10 @@ WAM scenario (its encoders plus a filtered differentiated velocity of 0.01 rad/s
 σ_v = 100 σ_q is a differentiated position filtered at about 16 Hz. Every figure judged is TRUE
 (the plant's q, x): the learners see the noisy measurements only.
 
+The least-squares fit can low-pass its samples before fitting (``--set
+learner.params.signal_filter_cutoff_hz=5``, zero phase; default off, see the README's "Learners
+under joint-sensor noise" for both).
+
 Printed per learner and noise level: the run status (impctl.outcome), trials run, and
 - P-ILC: the true joint RMS error of trial 1, of the best trial and of the last trial (rad);
 - friction learners: the true tool-position RMS error of trial 1 (no compensation, the paper's

@@ -276,7 +276,7 @@ def test_least_squares_fit_recovers_the_model_it_fits():
 
 def test_least_squares_learner_filters_joint_velocity_noise_before_the_fit():
     # one joint moving a slow sine (8 s period, the V-A time scale) with a noisy measured velocity
-    # (0.05 rad/s): the fit on the raw samples is biased (errors in the variables), the default
+    # (0.05 rad/s): the fit on the raw samples is biased (errors in the variables), the optional
     # zero-phase low-pass (signal_filter_cutoff_hz 5 Hz) recovers the friction the joint saw
     rng = np.random.default_rng(0)
     t = np.arange(1000) * DT

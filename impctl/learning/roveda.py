@@ -55,11 +55,14 @@ Three learners, all driven by :func:`impctl.learning.runner.run_trials`:
 
     Joint-sensor noise (issue #14, benchmarks/learner_noise.py): the fit regresses on the
     MEASURED q̇, so velocity noise biases it (errors in the variables: the viscous slope is
-    attenuated, the Coulomb step smeared) and the pose noise in E adds to the residual. Before
-    the fit, V and the samples are low-passed without phase lag (Butterworth, ``filtfilt``,
-    ``signal_filter_cutoff_hz``, default 5 Hz; the V-A motion is a cycloid of 8 s, its velocity
-    lies below 1 Hz; null fits the raw samples). Both are filtered with the same filter, so the
-    pairs (V, Y) stay aligned in time.
+    attenuated, the Coulomb step smeared) and the pose noise in E adds to the residual. Option
+    ``signal_filter_cutoff_hz`` (Hz; default null: the raw samples) low-passes V and the samples
+    without phase lag before the fit (Butterworth, ``filtfilt``; the V-A motion is a cycloid of
+    8 s, its velocity lies below 1 Hz), both with the same filter so the pairs (V, Y) stay aligned.
+    It removes the bias of the fit itself (tested), but on ur10_friction_learning it does not
+    change the closed-loop result (measured: 0.67 vs 0.77 mm at σ_q = 1e-4 rad, 2.08 vs 2.24 mm
+    at 1e-3, one seed): there the floor is the impedance loop's own response to the noise (with
+    the TRUE friction model compensated: 1.29 and 5.64 mm), so it is off by default.
 
 ``roveda_force_tracking`` — :class:`RovedaForceTrackingLearner`, section IV, eqs. (14)–(24)
     Needs :class:`~impctl.controllers.roveda.RovedaForceTrackingImpedance` (set-point law (15),
@@ -434,7 +437,7 @@ class FrictionLeastSquaresLearner(_FrictionLearnerBase):
                  patience_sigma: int | None = 5, max_iterations_n: int | None = None,
                  divergence_ratio: float = 2.0, smoothing_velocity_radps: float = 0.01,
                  literal_eq25: bool = False, signal: str = "mapped",
-                 signal_filter_cutoff_hz: float | None = 5.0):
+                 signal_filter_cutoff_hz: float | None = None):
         super().__init__(context, tolerance_rho_nm, patience_sigma, max_iterations_n, divergence_ratio,
                          reduction_lambda, smoothing_velocity_radps, literal_eq25, signal)
         from .qfilter import QFilter
@@ -490,7 +493,7 @@ class FrictionLeastSquaresLearner(_FrictionLearnerBase):
             F = self.used[k]
             h_hat = self.model_of(F).torque_many(V) if np.any(F) else np.zeros_like(E)
             Y = E + h_hat                                # ≈ h_f(q̇(t)): the friction this trial saw
-            # zero-phase low-pass of both (joint-sensor noise; our addition, module docstring)
+            # optional zero-phase low-pass of both (joint-sensor noise; our addition, module docstring)
             theta, cost = self.fit(self.sample_filter(V), self.sample_filter(Y), F)
             self.next_F = np.maximum(F + self.relax * (theta - F), 0.0)
         self._track_best(k, diverged, P)
