@@ -47,6 +47,14 @@ from .base import Command, Controller, ControllerContext
 from .gains import damping_from_ratio, impedance_matrices
 
 _dot, _subtract = np.dot, np.subtract
+# bound once: module globals are cheaper to reach than pin.<name> in step()
+_forward_kinematics, _update_frame_placement, _joint_jacobians = (
+    pin.forwardKinematics, pin.updateFramePlacement, pin.computeJointJacobians
+)
+_frame_jacobian, _frame_classical_acceleration, _log3, _rnea = (
+    pin.getFrameJacobian, pin.getFrameClassicalAcceleration, pin.log3, pin.rnea
+)
+_new_command = tuple.__new__  # Command(tau, info) without the NamedTuple's Python-level __new__
 
 
 def _nonneg(value, name: str) -> float:
@@ -155,11 +163,15 @@ class CartesianImpedance(Controller):
         self._z = np.zeros(21)
         z = self._z
         # contiguous views into z: twist (6), its linear part (3), Δp (3), e_R (3), h (6), ẍ_d (3)
-        self._z_views = (z[0:6], z[0:3], z[6:9], z[9:12], z[12:18], z[18:21])
+        # and Δx = [Δp; e_R] (6), the logged pose error
+        self._z_views = (z[0:6], z[0:3], z[6:9], z[9:12], z[12:18], z[18:21], z[6:12])
         self._zero_nv = np.zeros(self.nv)
         self._lam2_eye = self.lam2 * np.eye(m)
         self._full = m == 6
         self._info: dict[str, Any] = {}
+        # the per-step constants of step() in one tuple (G is updated in place by _apply_gains)
+        self._hot = (self.model, self.data, self.fid, self._zero_nv, self._z, self._z_views, self.R_dT, self._G,
+                     self._lam2_eye, self._full, self.force_feedback, self._info)
 
     def _apply_gains(self, K: np.ndarray, D: np.ndarray) -> None:
         """Install stiffness K and damping D ((m, m)) in the law of eq. (32)."""
@@ -215,49 +227,51 @@ class CartesianImpedance(Controller):
         self._apply_gains(K, D)
 
     def step(self, t, q, v, setpoint, wrench):
-        model, data, fid = self.model, self.data, self.fid
+        # the per-step constants in one tuple, bound at construction: one attribute load
+        model, data, fid, zero_nv, z, zv, R_dT, G, lam2_eye, full, force_feedback, info = self._hot
         pd, vd, ad = setpoint
         # One forward pass with q̈ = 0 gives the placement, and the frame's classical
         # acceleration is then exactly J̇ q̇ (no finite differences, no extra pass).
-        pin.forwardKinematics(model, data, q, v, self._zero_nv)
-        oMf = pin.updateFramePlacement(model, data, fid)
-        pin.computeJointJacobians(model, data)
-        J = pin.getFrameJacobian(model, data, fid, _LWA)
-        jdot_v = pin.getFrameClassicalAcceleration(model, data, fid, _LWA).vector
+        _forward_kinematics(model, data, q, v, zero_nv)
+        oMf = _update_frame_placement(model, data, fid)
+        _joint_jacobians(model, data)
+        J = _frame_jacobian(model, data, fid, _LWA)
+        jdot_v = _frame_classical_acceleration(model, data, fid, _LWA).vector
         # z = [ẋ − ẋ_d (6); Δx (6); h (6); ẍ_d (3)] so that ẍ* − J̇q̇ = G z − J̇q̇ is one product
-        z, zv = self._z, self._z_views
-        _dot(J, v, out=zv[0])
+        J.dot(v, out=zv[0])
         _subtract(zv[1], vd, out=zv[1])
         _subtract(oMf.translation, pd, out=zv[2])
         # e_R = R_d log₃(R_dᵀ R) = log₃(R R_dᵀ) (adjoint identity): one product fewer
-        zv[3][:] = pin.log3(oMf.rotation.dot(self.R_dT))
-        if self.force_feedback:
+        zv[3][:] = _log3(oMf.rotation.dot(R_dT))
+        if force_feedback:
             zv[4][:] = wrench
         zv[5][:] = ad
-        xdd = self._G.dot(z)  # Roveda eq. (32), all rows
+        xdd = G.dot(z)  # Roveda eq. (32), all rows
         xdd -= jdot_v
-        if self._full:
-            Js, xs, hs = J, xdd, z[12:18]
+        if full:
+            Js, xs, hs = J, xdd, zv[4]
         else:
             rows = self.rows
-            Js, xs, hs = J[rows], xdd[rows], z[12:18][rows]
+            Js, xs, hs = J[rows], xdd[rows], zv[4][rows]
         # Roveda eq. (31) with the damped pseudo-inverse J⁺ = Jᵀ (J Jᵀ + λ² I)⁻¹
-        A = Js.dot(Js.T)
-        A += self._lam2_eye
+        JsT = Js.T
+        A = Js.dot(JsT)
+        A += lam2_eye
         _, y, fail = _dposv(A, xs)
         if fail:  # J Jᵀ singular (only possible with λ = 0): least squares instead of Cholesky
             y = np.linalg.lstsq(A, xs, rcond=None)[0]
-        gamma = Js.T.dot(y)
+        gamma = JsT.dot(y)
         if self.redundant:
             # null-space posture (I − J⁺J) γ_null
             g_null = self.kn * (self.posture - q) - self.dn * v
-            gamma += g_null - Js.T.dot(_dposv(A, Js.dot(g_null))[1])
+            gamma += g_null - JsT.dot(_dposv(A, Js.dot(g_null))[1])
         # Roveda eq. (30): τ = M̂ γ + Ĉ q̇ + ĝ (+ ĥ_f) − Jᵀ h, the first three in one rnea call
-        tau = pin.rnea(model, data, q, v, gamma) - Js.T.dot(hs)
-        if self.friction is not None:
-            tau += self.friction.torque(v)
-        self._info["pose_error"] = z[6:12]
-        return Command(tau, self._info)
+        tau = _rnea(model, data, q, v, gamma) - JsT.dot(hs)
+        friction = self.friction
+        if friction is not None:
+            tau += friction.torque(v)
+        info["pose_error"] = zv[6]
+        return _new_command(Command, (tau, info))
 
     def constant_info(self) -> dict:
         return {"stiffness": self._K_xyz, "damping": self._D_xyz}

@@ -11,7 +11,9 @@ f_c is the contact force (N, world axes) applied at the tool frame's origin; B =
 The plant interface the simulator uses (a second plant kind, e.g. flexible joints, provides
 the same): :meth:`Plant.saturate`, :meth:`Plant.contact_point_state`, the derivative
 :meth:`Plant.acceleration` (for RK4) and :meth:`Plant.velocity_update` (the velocity half of a
-semi-implicit Euler step). The simulator never reads anything else of the plant.
+semi-implicit Euler step), and :meth:`Plant.euler_step` (a whole semi-implicit Euler step with the
+contact frame's new state, one call in the simulator's hot loop). The simulator never reads
+anything else of the plant.
 
 Implicit friction (``friction_integration="implicit"``, the scenario default; semi-implicit Euler
 only — RK4 evaluates friction explicitly in its stages).
@@ -38,6 +40,10 @@ from ..exceptions import ImpctlError
 from ..model import RobotModel
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+# bound once: module globals are cheaper to reach than pin.<name> in the per-step methods
+_aba, _integrate, _forward_kinematics, _update_frame_placement, _frame_velocity = (
+    pin.aba, pin.integrate, pin.forwardKinematics, pin.updateFramePlacement, pin.getFrameVelocity
+)
 FRICTION_INTEGRATION = ("implicit", "explicit")
 
 
@@ -88,6 +94,7 @@ class Plant:
         damping = np.array(self.model.damping, dtype=float)
         self.joint_damping = np.asarray(damping if joint_damping else np.zeros(self.nv))
         self._has_damping = bool(np.any(self.joint_damping != 0.0))
+        self._plain = friction is None and not self._has_damping
         self.contact_frame = contact_frame or robot.tool_frame
         self.frame_id = robot.frame_id(self.contact_frame)
         frame = self.model.frames[self.frame_id]
@@ -117,12 +124,37 @@ class Plant:
         np.maximum(out, self._neg_limit, out=out)
         return out
 
+    def euler_step(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, h: float, force_world=None, rotation=None):
+        """One whole semi-implicit Euler step of ``h`` s: q̇⁺ = :meth:`velocity_update`, q⁺ = q ⊕ q̇⁺ h,
+        then the contact frame's state at (q⁺, q̇⁺). Returns (q⁺, q̇⁺, position m, linear velocity
+        m/s, rotation), the same values as those three calls made one after the other."""
+        if self._implicit or not self._plain:
+            v = self.velocity_update(q, v, tau, h, force_world, rotation)
+            q = _integrate(self.model, q, v * h)
+            pos, vel, rot = self.contact_point_state(q, v)
+            return q, v, pos, vel, rot
+        # no friction, no damping: the articulated-body pass alone, everything in one frame (the
+        # hot path of the quickstart)
+        model, data, fid = self.model, self.data, self.frame_id
+        if force_world is None:
+            v = v + _aba(model, data, q, v, tau) * h
+        else:
+            local = self._local_force
+            local.linear = rotation.T.dot(force_world)
+            fext = self._fext
+            fext[self._joint_id] = self._frame_in_joint.act(local)
+            v = v + _aba(model, data, q, v, tau, fext) * h
+        q = _integrate(model, q, v * h)
+        _forward_kinematics(model, data, q, v)
+        oMf = _update_frame_placement(model, data, fid)
+        return q, v, oMf.translation, _frame_velocity(model, data, fid, _LWA).linear, oMf.rotation
+
     def contact_point_state(self, q: np.ndarray, v: np.ndarray):
         """(position m, linear velocity m/s, rotation) of the contact frame, world axes."""
-        pin.forwardKinematics(self.model, self.data, q, v)
-        oMf = pin.updateFramePlacement(self.model, self.data, self.frame_id)
-        vel = pin.getFrameVelocity(self.model, self.data, self.frame_id, _LWA)
-        return oMf.translation, vel.linear, oMf.rotation
+        model, data, fid = self.model, self.data, self.frame_id
+        _forward_kinematics(model, data, q, v)
+        oMf = _update_frame_placement(model, data, fid)
+        return oMf.translation, _frame_velocity(model, data, fid, _LWA).linear, oMf.rotation
 
     def _external(self, force_world, rotation):
         # contact force at the frame origin → the frame's local axes → the parent joint frame
@@ -154,6 +186,16 @@ class Plant:
         """q̇⁺ of one semi-implicit Euler step of ``h`` s (friction and damping implicit when
         enabled, see the module docstring); the caller then sets q⁺ = q ⊕ q̇⁺ h."""
         if not self._implicit:
+            if self._plain:
+                # no friction, no damping: the articulated-body pass alone (the hot path of the
+                # quickstart; the same arithmetic as acceleration() below, without its calls)
+                if force_world is None:
+                    return v + _aba(self.model, self.data, q, v, tau) * h
+                local = self._local_force
+                local.linear = rotation.T.dot(force_world)
+                fext = self._fext
+                fext[self._joint_id] = self._frame_in_joint.act(local)
+                return v + _aba(self.model, self.data, q, v, tau, fext) * h
             return v + self.acceleration(q, v, tau, force_world, rotation) * h
         slope = self.joint_damping.copy()
         if self.friction is not None:

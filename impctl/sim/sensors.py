@@ -174,4 +174,9 @@ class ForceTorqueSensor:
         self._k = k + 1
         if self._noise is not None:
             wrench = wrench + self._noise[k]
-        return self.filter(wrench)
+        f = self.filter
+        if f.alpha >= 1.0 or not f._primed:
+            return f(wrench)
+        y = f.y  # LowPass.__call__ inlined (the hot loop): the same arithmetic
+        y += f.alpha * (wrench - y)
+        return y

@@ -37,6 +37,8 @@ from .integrators import INTEGRATORS, rk4
 from .plant import Plant
 from .sensors import ForceTorqueSensor, JointStateSensor
 
+_integrate, _new_tuple = pin.integrate, tuple.__new__
+
 
 def check_timesteps(physics_dt: float, control_dt: float) -> int:
     """Number of physics steps per control step; ImpctlError naming both values otherwise."""
@@ -168,6 +170,11 @@ class Simulator:
         samples to draw noise for at once (a trial's length; more are drawn when a trial runs
         past it). Returns the :class:`Observation` at t = 0.
         """
+        self._start(q0, v0, seed, rng, env_stiffness_scale, horizon_steps)
+        return self._observe()
+
+    def _start(self, q0, v0, seed, rng, env_stiffness_scale, horizon_steps) -> None:
+        """:meth:`reset` without the first measurement."""
         plant, env = self.plant, self.environment
         nq, nv = plant.nq, plant.nv
         q = np.array(plant.robot.q_home if q0 is None else q0, dtype=float)
@@ -205,10 +212,22 @@ class Simulator:
         self._wrench_exact = self.force_sensor.exact
         self._bound2 = self.velocity_bound**2
         self._zero6 = np.zeros(6)
+        self._sense_delay = self._sense_line.delay
+        self._command_shape = (nv,)
         self._pos, self._vel, self._rot = plant.contact_point_state(q, v)
         if not self._free:
             self._force_true[:] = env.force(self._pos, self._vel)
-        return self._observe()
+        # the per-period advance: a rigid plant under semi-implicit Euler with an ideal actuator (the
+        # common case) gets a path with its bindings made here; anything else the general one
+        if not self._flexible and self.integrator == "semi_implicit_euler" and self.actuator.ideal:
+            static_env = type(env).advance is ContactModel.advance  # no dynamics of its own
+            self._rigid = (
+                cast(Plant, plant).euler_step, env.force, None if static_env else env.advance, self._force_true,
+                self._free, self.physics_dt, self.substeps,
+            )
+            self._advance = self._advance_rigid_euler
+        else:
+            self._advance = self._advance_general
 
     def step(self, command: Any) -> Observation:
         """Apply joint torques (N·m, shape (nv,), or a :class:`Command`) for one control period.
@@ -223,15 +242,37 @@ class Simulator:
                 if self._status == "ok"
                 else f"the trial has ended ({self._status}: {self._message}); call reset()"
             )
-        tau_cmd = command.tau if isinstance(command, tuple) else command  # type: ignore[attr-defined]
-        tau_cmd = np.asarray(tau_cmd, dtype=float)
+        self._apply(command.tau if isinstance(command, tuple) else command)  # type: ignore[attr-defined]
+        return self._observe()
+
+    def _apply(self, command: Any) -> bool:
+        """The torque ``command`` (checked, limited) over one control period; False once diverged
+        (status and message set, ``SimulationDiverged`` raised under ``divergence="raise"``)."""
+        tau_cmd = np.asarray(command, dtype=float)
         plant = self.plant
-        if tau_cmd.shape != (plant.nv,):
+        if tau_cmd.shape != self._command_shape:
             voltage = getattr(plant, "input_kind", "torque") == "voltage"
             what = "motor voltages (V)" if voltage else "joint torques (N·m)"
             raise ImpctlError(f"step: expected {plant.nv} {what}, got shape {tau_cmd.shape}")
-        tau = plant.saturate(tau_cmd)
-        self._tau = tau
+        self._tau = tau = plant.saturate(tau_cmd)
+        self._advance(tau)
+        self._k += 1
+        v = self._v
+        if v.dot(v) < self._bound2 and not (self._flexible and not cast(FlexibleJointPlant, plant).state_is_finite()):
+            return True
+        t = self._k * self.control_dt
+        self._status = "diverged"
+        self._message = (
+            f"state diverged at t = {t:.4f} s: ‖q̇‖ = {float(np.sqrt(np.dot(v, v))):.3g} rad/s "
+            f"exceeds {self.velocity_bound:g} rad/s or is not finite"
+        )
+        self._ready = False
+        if self.divergence == "raise":
+            raise SimulationDiverged(self._message, time=t)
+        return False
+
+    def _advance_general(self, tau: np.ndarray) -> None:
+        """One control period of any plant, integrator and actuator (``tau`` after the limits)."""
         act = self.actuator
         if not act.ideal:
             tau = act.command(tau)  # the (delayed) command acting over this period
@@ -241,6 +282,7 @@ class Simulator:
             applied_sum[:] = 0.0
         q, v = self._q, self._v
         pos, vel, rot = self._pos, self._vel, self._rot
+        plant = self.plant
         model = plant.model
         env = self.environment
         accel = plant.acceleration
@@ -298,20 +340,41 @@ class Simulator:
         self._q, self._v = q, v
         self._pos, self._vel, self._rot = pos, vel, rot
         self._tau_applied = applied_sum / self.substeps if lag else tau_cmd
-        self._k += 1
-        if not np.dot(v, v) < self._bound2 or (flexible and not cast(FlexibleJointPlant, plant).state_is_finite()):
-            t = self._k * self.control_dt
-            self._status = "diverged"
-            self._message = (
-                f"state diverged at t = {t:.4f} s: ‖q̇‖ = {float(np.sqrt(np.dot(v, v))):.3g} rad/s "
-                f"exceeds {self.velocity_bound:g} rad/s or is not finite"
-            )
-            self._ready = False
-            if self.divergence == "raise":
-                raise SimulationDiverged(self._message, time=t)
-        return self._observe()
 
-    def _observe(self) -> Observation:
+    def _advance_rigid_euler(self, tau: np.ndarray) -> None:
+        """One control period of the rigid plant with semi-implicit Euler and an ideal actuator: the
+        same arithmetic as :meth:`_advance_general`, with the per-trial bindings made in reset()."""
+        euler_step, env_force, env_advance, force_true, free, h, substeps = self._rigid
+        q, v, rot = self._q, self._v, self._rot
+        if substeps == 1 and env_advance is None:
+            # one physics step per control step against a static environment (the quickstart)
+            if free:
+                self._q, self._v, self._pos, self._vel, self._rot = euler_step(q, v, tau, h)
+            else:
+                touching = force_true[0] or force_true[1] or force_true[2]
+                self._q, self._v, pos, vel, self._rot = euler_step(q, v, tau, h, force_true if touching else None, rot)
+                self._pos, self._vel = pos, vel
+                force_true[:] = env_force(pos, vel)
+            self._tau_applied = tau
+            return
+        if free:
+            for _ in range(substeps):
+                q, v, pos, vel, rot = euler_step(q, v, tau, h)
+        else:
+            for _ in range(substeps):
+                touching = force_true[0] or force_true[1] or force_true[2]
+                q, v, pos, vel, rot = euler_step(q, v, tau, h, force_true if touching else None, rot)
+                if env_advance is not None:
+                    # the environment's own (first-order) step from the force at the start of the step
+                    env_advance(h, force_true)
+                force_true[:] = env_force(pos, vel)
+        self._q, self._v = q, v
+        self._pos, self._vel, self._rot = pos, vel, rot
+        self._tau_applied = tau
+
+    def _measure(self) -> tuple:
+        """What the sensors report now: (q rad, v rad/s, wrench [N; N·m], in_contact, actuators), after
+        the sensing delay; new arrays, the caller's to keep."""
         q, v = self._q, self._v
         # copies: a caller that edits its observation in place must not move the robot
         # (read-only views would be cheaper here but make every Pinocchio call copy its input)
@@ -322,18 +385,17 @@ class Simulator:
         else:
             wrench = self.force_sensor.measure(self._wrench_true).copy()
         actuators = cast(FlexibleJointPlant, self.plant).measurement(self._q, self._v) if self._flexible else None
-        in_contact = bool(self._force_true.any())
-        if self._sense_line.delay:
-            q, v, wrench, in_contact, actuators = self._sense_line((q, v, wrench, in_contact, actuators))
-        return Observation(
-            self._k * self.control_dt,
-            q,
-            v,
-            wrench,
-            in_contact,
-            self._status,
-            self._message,
-            actuators,
+        f = self._force_true
+        in_contact = bool(f[0] or f[1] or f[2])
+        if self._sense_delay:
+            return self._sense_line((q, v, wrench, in_contact, actuators))
+        return q, v, wrench, in_contact, actuators
+
+    def _observe(self) -> Observation:
+        q, v, wrench, in_contact, actuators = self._measure()
+        # tuple.__new__: the NamedTuple without its Python-level __new__ (the step is the hot loop)
+        return _new_tuple(
+            Observation, (self._k * self.control_dt, q, v, wrench, in_contact, self._status, self._message, actuators)
         )
 
     @property
@@ -395,7 +457,9 @@ class Simulator:
                 f"controller {type(controller).__name__} commands {command_kind} but the plant takes {plant_input} "
                 "(voltage needs a plant.motor section; torque needs no motor section)"
             )
-        obs = self.reset(q0, v0, rng=rng, env_stiffness_scale=env_stiffness_scale, horizon_steps=n_steps)
+        # reset() and step() without their Observation records: the same calls, in the same order
+        self._start(q0, v0, None, rng, env_stiffness_scale, n_steps)
+        qm, vm, wm, _, actuators = self._measure()
         controller.reset()
         flexible = self._flexible
         constant_info = {key: np.array(value, dtype=float) for key, value in controller.constant_info().items()}
@@ -424,7 +488,7 @@ class Simulator:
             info_logs["tau_applied"] = log_ta = np.empty((n_steps, nv))
         log_wrench = not (self._free and self._wrench_exact)
         ctrl_step = controller.step
-        step = self.step
+        apply, measure = self._apply, self._measure
 
         k = 0
         for k in range(n_steps):
@@ -439,20 +503,20 @@ class Simulator:
             if n_env:
                 log_env[k] = env.state()
             if not joints_exact:
-                log_qm[k] = obs.q
-                log_vm[k] = obs.v
+                log_qm[k] = qm
+                log_vm[k] = vm
             if log_wrench:
-                log_wm[k] = obs.wrench
+                log_wm[k] = wm
                 log_wt[k] = self._wrench_true
             if flexible:
-                if obs.actuators is not None:
-                    controller.observe_actuators(obs.actuators)
+                if actuators is not None:
+                    controller.observe_actuators(actuators)
                 for key, value in cast(FlexibleJointPlant, plant).log_state(self._q).items():
                     if k == 0:
                         info_logs[key] = np.zeros((n_steps, *np.shape(value)))
                     info_logs[key][k] = value
             try:
-                tau_cmd, info = ctrl_step(log_t[k], obs.q, obs.v, (log_pd[k], log_vd[k], log_ad[k]), obs.wrench)
+                tau_cmd, info = ctrl_step(log_t[k], qm, vm, (log_pd[k], log_vd[k], log_ad[k]), wm)
             except SimulationDiverged as exc:
                 # the controller's own state diverged (e.g. a learning network): end the trial and
                 # keep the samples before this step (their info rows are complete)
@@ -479,7 +543,7 @@ class Simulator:
                         info_logs[key] = np.zeros((n_steps, *np.shape(value)))
                 for key, value in info.items():
                     info_logs[key][k] = value
-            obs = step(tau_cmd)
+            ok = apply(tau_cmd)
             log_tau[k] = self._tau
             if flexible:
                 for key, value in cast(FlexibleJointPlant, plant).log_command().items():
@@ -488,8 +552,9 @@ class Simulator:
                     info_logs[key][k] = value
             if not ideal_actuator:
                 log_ta[k] = self._tau_applied
-            if obs.status != "ok":
+            if not ok:
                 break
+            qm, vm, wm, _, actuators = measure()
         n = k + 1
         return Trajectory(
             t=log_t[:n],
