@@ -18,7 +18,8 @@ Medians and minima are printed: on a shared machine the minimum is the steadier 
 CPU time of this process (``time.process_time``), which other processes' load disturbs less than
 wall time; the controller latency is wall time.
 
-Run: ``.venv/bin/python benchmarks/bench_closed_loop.py [--repeats N]``.
+Run: ``.venv/bin/python benchmarks/bench_closed_loop.py [--repeats N]``. The quickstart runs with
+semi-implicit Euler (as issue #17 measured it; the scenario file now states rk4).
 Targets (issue #2): closed loop ≥ 40× real time (≤ 25 µs/step), controller p99 ≤ 50 µs,
 closed loop within 3× of the floor; (issue #17) impctl ≤ 1.0× the hand-tuned loop.
 """
@@ -206,6 +207,10 @@ def quickstart_hand_loop_args(scenario, exp) -> dict:
     )
 
 
+# the quickstart as issue #17 measured it: semi-implicit Euler at 1 ms (the bundled file now states
+# rk4, issue #12); the hand loop is written for this integrator
+EULER = ["simulation.integrator=semi_implicit_euler"]
+
 HAND_FIELDS = ("q", "v", "tau", "wrench_measured", "wrench_true", "tool_position", "tool_rotation")
 
 
@@ -261,7 +266,7 @@ def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--repeats", type=int, default=9)
     args = parser.parse_args()
-    scenario = load_scenario("quickstart")
+    scenario = load_scenario("quickstart", EULER)
     exp = build(scenario)
     sim, ctrl, ref = exp.simulator, exp.controller, exp.reference
     duration = scenario.resolved["simulation"]["duration_s"]
@@ -281,7 +286,7 @@ def main() -> None:
     assert traj.status == "ok"
 
     floors, loops, steps, frozen, hands = [], [], [], [], []
-    print(f"quickstart: {n} control steps of {dt * 1e3:g} ms, physics {sim.physics_dt * 1e3:g} ms, "
+    print(f"quickstart ({sim.integrator}): {n} control steps of {dt * 1e3:g} ms, physics {sim.physics_dt * 1e3:g} ms, "
           f"{args.repeats} interleaved repeats (CPU time of this process)", flush=True)
     for r in range(args.repeats):
         floors.append(_timed(bare_floor, exp.robot, exp.q0, n, dt)[1] / n)

@@ -1,8 +1,9 @@
 """The hand-tuned quickstart loop of ``benchmarks/bench_closed_loop.py`` computes impctl's trajectory.
 
 The benchmark's impctl-vs-hand-loop ratio (issue #17) only means something if both loops do the
-same work: here a shortened quickstart (through the wall contact) is run by ``Simulator.run`` and
-by the hand loop, and every logged quantity must agree to 1e-12.
+same work: here a shortened quickstart (through the wall contact, semi-implicit Euler as the hand
+loop is written) is run by ``Simulator.run`` and by the hand loop, and every logged quantity must
+agree to 1e-12.
 """
 
 from __future__ import annotations
@@ -29,7 +30,8 @@ def bench():
 def test_hand_loop_reproduces_the_quickstart_trajectory(bench):
     # 1.2 s: the tool reaches the wall at about 0.8 s, so contact, the wall force and the noisy
     # filtered wrench all enter both loops
-    scenario = load_scenario("quickstart", ["simulation.duration_s=1.2", "outputs.plots=false", "outputs.viewer=false"])
+    scenario = load_scenario("quickstart", [*bench.EULER, "simulation.duration_s=1.2", "outputs.plots=false",
+                                            "outputs.viewer=false"])
     exp = build(scenario)
     traj = exp.simulator.run(exp.controller, exp.reference, exp.q0, duration_s=1.2,
                              rng=np.random.default_rng(scenario.seed))
@@ -44,7 +46,7 @@ def test_hand_loop_reproduces_the_quickstart_trajectory(bench):
 
 def test_hand_loop_deviation_sees_a_changed_trajectory(bench):
     # the check itself can fail: a different seed (other sensor noise) moves the trajectory
-    scenario = load_scenario("quickstart", ["simulation.duration_s=1.2"])
+    scenario = load_scenario("quickstart", [*bench.EULER, "simulation.duration_s=1.2"])
     exp = build(scenario)
     traj = exp.simulator.run(exp.controller, exp.reference, exp.q0, duration_s=1.2, rng=np.random.default_rng(1))
     logs = bench.hand_loop(**bench.quickstart_hand_loop_args(scenario, exp))
