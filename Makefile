@@ -3,6 +3,8 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
+KERNEL_STAMP := $(VENV)/.kernel
+KERNEL_SOURCES := kernel/pyproject.toml kernel/CMakeLists.txt kernel/src/kernel.cpp
 
 .PHONY: demo test lint bench clean browser gallery
 
@@ -17,7 +19,22 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 	@echo "installed into $(VENV)"
 
-demo: $(STAMP)
+# the optional compiled closed-loop kernel (kernel/, issue #17): C++ built with scikit-build-core and
+# nanobind against the venv's own pin wheel (libpinocchio + headers) and cmeel-eigen. impctl never
+# needs it: when the compiler (or anything else) fails, the notice says so and every trial runs in
+# Python (impctl list reports which).
+$(KERNEL_STAMP): $(STAMP) $(KERNEL_SOURCES)
+	@echo "[kernel] building the optional compiled closed-loop kernel (C++ against pin's libpinocchio; about 1-2 min of compiling on 2 cores; on failure impctl uses its Python loop)"
+	@if $(BIN)/python -m pip install --quiet "scikit-build-core>=0.10" "nanobind>=2.0" "cmeel-eigen>=3.4" && \
+	    $(BIN)/python -m pip install --quiet --no-build-isolation --no-deps --force-reinstall ./kernel; then \
+	  echo "[kernel] installed: $$($(BIN)/impctl list | grep 'closed-loop kernel')"; \
+	else \
+	  $(BIN)/python -m pip uninstall --quiet --yes impctl-kernel >/dev/null 2>&1; \
+	  echo "note: the compiled kernel did not build; impctl runs its pure-Python loop (same results, slower)"; \
+	fi
+	@touch $(KERNEL_STAMP)
+
+demo: $(KERNEL_STAMP)
 	@echo "running scenarios/ur10_force_tracking.yaml (about 30 s on an idle 2-core machine: learning trials, plots, viewer) -> results/ur10_force_tracking/"
 	$(BIN)/impctl run scenarios/ur10_force_tracking.yaml --out results/ur10_force_tracking
 
@@ -36,14 +53,14 @@ gallery: $(STAMP) browser
 	@echo "wrote docs/gallery/*.png"
 
 # single-threaded BLAS: the suite's matrices are small, and threads thrash on 2 cores
-test: $(STAMP) browser
+test: $(KERNEL_STAMP) browser
 	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m pytest
 
 lint: $(STAMP)
 	$(BIN)/ruff check impctl tests benchmarks examples
 	$(BIN)/mypy
 
-bench: $(STAMP)
+bench: $(KERNEL_STAMP)
 	$(BIN)/python benchmarks/bench_closed_loop.py
 
 clean:

@@ -11,6 +11,8 @@ Prints, in one process so the ratios compare like with like:
   Python loop calling the controller, no logging), µs/step and its ratio to ``run()``
   (target ≤ 1.10: the step API costs at most 10 % more per step than ``run()``), and
   ``run()`` against the loop it replaced (``tests/frozen_run.py``, the pre-step-API run).
+- the quickstart through the compiled kernel (``impctl.sim.kernel``, when built): µs/step against the
+  ≤ 8 µs target, its ratio to the Python loop and its deviation from the hand loop's trajectory;
 - the same quickstart as a hand-tuned plain Python loop (:func:`hand_loop`: one function, locals
   only, preallocated logs, the same Pinocchio calls), checked against impctl's trajectory to
   1e-12, and impctl's ratio to it (issue #17 target: ≤ 1.0).
@@ -19,7 +21,7 @@ CPU time of this process (``time.process_time``), which other processes' load di
 wall time; the controller latency is wall time.
 
 Run: ``.venv/bin/python benchmarks/bench_closed_loop.py [--repeats N]``. The quickstart runs with
-semi-implicit Euler (as issue #17 measured it; the scenario file now states rk4).
+semi-implicit Euler (as issue #17 measured it and the scenario file states).
 Targets (issue #2): closed loop ≥ 40× real time (≤ 25 µs/step), controller p99 ≤ 50 µs,
 closed loop within 3× of the floor; (issue #17) impctl ≤ 1.0× the hand-tuned loop.
 """
@@ -39,6 +41,7 @@ import pinocchio as pin
 from scipy.linalg.lapack import dposv
 
 from impctl.scenario import build, load_scenario
+from impctl.sim import kernel
 
 
 def hand_loop(plant_model, ctrl_model, tool_frame, q0, n_steps, dt, *, wall_stiffness_npm, wall_damping_nspm,
@@ -207,8 +210,8 @@ def quickstart_hand_loop_args(scenario, exp) -> dict:
     )
 
 
-# the quickstart as issue #17 measured it: semi-implicit Euler at 1 ms (the bundled file now states
-# rk4, issue #12); the hand loop is written for this integrator
+# the quickstart as issue #17 measured it: semi-implicit Euler at 1 ms (the bundled file states it
+# too); pinned here because the hand loop is written for this integrator
 EULER = ["simulation.integrator=semi_implicit_euler"]
 
 HAND_FIELDS = ("q", "v", "tau", "wrench_measured", "wrench_true", "tool_position", "tool_rotation")
@@ -277,20 +280,32 @@ def main() -> None:
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
     from frozen_run import frozen_run  # the pre-step-API loop, kept as the reference
 
-    def run_once():
-        return sim.run(ctrl, ref, exp.q0, duration_s=duration, rng=np.random.default_rng(scenario.seed))
+    def run_with(compiled: bool):
+        os.environ[kernel.ENV_VAR] = "1" if compiled else "0"
+        try:
+            return sim.run(ctrl, ref, exp.q0, duration_s=duration, rng=np.random.default_rng(scenario.seed))
+        finally:
+            os.environ[kernel.ENV_VAR] = "0"
+
+    def run_once():  # impctl's Python loop (the kernel switched off)
+        return run_with(False)
+
+    has_kernel = kernel.available() and kernel.covers(sim, ctrl)
 
     # the hand loop must compute the very trajectory impctl computes
     traj, logs = run_once(), hand_loop(**hand_args)
     deviation = hand_loop_deviation(traj, logs)
     assert traj.status == "ok"
 
-    floors, loops, steps, frozen, hands = [], [], [], [], []
+    kernel_dev = hand_loop_deviation(run_with(True), logs) if has_kernel else float("nan")
+    floors, loops, steps, frozen, hands, compiled = [], [], [], [], [], []
     print(f"quickstart ({sim.integrator}): {n} control steps of {dt * 1e3:g} ms, physics {sim.physics_dt * 1e3:g} ms, "
           f"{args.repeats} interleaved repeats (CPU time of this process)", flush=True)
     for r in range(args.repeats):
         floors.append(_timed(bare_floor, exp.robot, exp.q0, n, dt)[1] / n)
         loops.append(_timed(run_once)[1] / n)
+        if has_kernel:
+            compiled.append(_timed(run_with, True)[1] / n)
         hands.append(_timed(hand_loop, **hand_args)[1] / n)
         steps.append(_timed(step_api_loop, sim, ctrl, ref, exp.q0, n, dt, scenario.seed)[1] / n)
         frozen.append(
@@ -322,6 +337,15 @@ def main() -> None:
     ratio_med, ratio_min = loop / hand, min(loops) / min(hands)
     met = "met" if max(ratio_med, ratio_min) <= 1.0 else "NOT met"
     print(f"impctl / hand loop         : {ratio_med:7.3f}x median, {ratio_min:.3f}x min   (target <= 1.0: {met})")
+    if has_kernel:
+        ck = float(np.median(compiled))
+        met_k = "met" if ck <= 8e-6 else "NOT met"
+        print(f"impctl closed loop, kernel : {ck * 1e6:7.2f} us/step median, {min(compiled) * 1e6:.2f} min  "
+              f"= {1 / ck:7.0f} steps/s = {dt / ck:5.0f}x real time   (target <= 8 us: {met_k})")
+        print(f"Python loop / kernel       : {loop / ck:7.2f}x median; kernel / floor {ck / floor:.2f}x; kernel "
+              f"trajectory deviation from the hand loop's {kernel_dev:.1e} (required <= 1e-12)")
+    else:
+        print(f"impctl closed loop, kernel : not measured ({kernel.describe()})")
     print(f"closed loop / floor        : {loop / floor:7.2f}x")
     print(
         f"controller step latency    : median {np.median(lat_us):6.2f} us, p99 {np.percentile(lat_us, 99):6.2f} us"
@@ -338,8 +362,12 @@ def main() -> None:
     )
     print(f"all impctl repeats us      : {', '.join(f'{x * 1e6:.1f}' for x in loops)}")
     print(f"all hand-loop repeats us   : {', '.join(f'{x * 1e6:.1f}' for x in hands)}")
+    if has_kernel:
+        print(f"all kernel repeats us      : {', '.join(f'{x * 1e6:.2f}' for x in compiled)}")
     print(f"all step-API repeats us    : {', '.join(f'{x * 1e6:.1f}' for x in steps)}")
     print(f"all pre-step-API run() us  : {', '.join(f'{x * 1e6:.1f}' for x in frozen)}")
+    if has_kernel and not kernel_dev <= 1e-12:
+        raise SystemExit(f"the kernel's trajectory deviates from the hand loop's by {kernel_dev:.3g} (> 1e-12)")
     if not deviation <= 1e-12:
         raise SystemExit(f"the hand loop's trajectory deviates from impctl's by {deviation:.3g} (> 1e-12)")
 

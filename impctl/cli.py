@@ -212,6 +212,9 @@ def _cmd_list(args) -> int:
         print(f"  {name:28s} {path}")
     print("controllers: " + ", ".join(registry.names("controller")))
     print("learners:    " + ", ".join(registry.names("learner")))
+    from .sim.kernel import describe
+
+    print("closed-loop kernel: " + describe())
     return EXIT_OK
 
 

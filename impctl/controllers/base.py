@@ -118,6 +118,15 @@ class Controller(ABC):
         Controllers designed for rigid joints ignore them.
         """
 
+    def compiled_form(self) -> dict | None:
+        """This controller's law as the simulator's compiled kernel can run it (:mod:`impctl.sim.kernel`),
+        or None (the default: the simulator calls :meth:`step` from Python).
+
+        A controller that returns a form guarantees that the kernel's law equals its :meth:`step` to
+        1e-12; it is read after :meth:`reset`, once per trial.
+        """
+        return None
+
     def constant_info(self) -> dict:
         """Logged quantities that stay constant over a trial (e.g. fixed stiffness matrices).
 

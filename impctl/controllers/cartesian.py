@@ -273,6 +273,16 @@ class CartesianImpedance(Controller):
         info["pose_error"] = zv[6]
         return _new_command(Command, (tau, info))
 
+    def compiled_form(self) -> dict | None:
+        """The kernel's form of :meth:`step` (all six axes, non-redundant arm, no friction estimate, this
+        class's own step): the granted model, tool frame, G of eq. (32), R_dᵀ and λ². Else None."""
+        if type(self).step is not CartesianImpedance.step or not self._full or self.redundant:
+            return None
+        if self.friction is not None:
+            return None
+        return {"kind": "cartesian_impedance", "model": self.model, "frame_id": self.fid, "G": self._G.copy(),
+                "R_dT": self.R_dT, "lam2": self.lam2, "force_feedback": self.force_feedback}
+
     def constant_info(self) -> dict:
         return {"stiffness": self._K_xyz, "damping": self._D_xyz}
 

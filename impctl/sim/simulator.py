@@ -30,6 +30,7 @@ from ..controllers.base import Controller
 from ..exceptions import ImpctlError, SimulationDiverged
 from ..logged import SENSOR_LOGGED, declarations
 from ..trajectory import Trajectory
+from . import kernel
 from .actuators import Actuator, DelayLine
 from .contact import ContactModel, FreeSpace
 from .flexible import FlexibleJointPlant
@@ -260,7 +261,13 @@ class Simulator:
         v = self._v
         if v.dot(v) < self._bound2 and not (self._flexible and not cast(FlexibleJointPlant, plant).state_is_finite()):
             return True
+        self._diverge()
+        return False
+
+    def _diverge(self) -> None:
+        """End the trial as diverged at the current sample (raise under ``divergence="raise"``)."""
         t = self._k * self.control_dt
+        v = self._v
         self._status = "diverged"
         self._message = (
             f"state diverged at t = {t:.4f} s: ‖q̇‖ = {float(np.sqrt(np.dot(v, v))):.3g} rad/s "
@@ -269,7 +276,20 @@ class Simulator:
         self._ready = False
         if self.divergence == "raise":
             raise SimulationDiverged(self._message, time=t)
-        return False
+
+    def _adopt_kernel_state(self, q, v, pos, vel, rot, force, tau, steps: int, filter_y) -> None:
+        """The state after a compiled trial (:mod:`impctl.sim.kernel`) of ``steps`` control steps: the
+        plant's, and the F/T sensor's as its Python path would have left it before the next sample."""
+        self._q, self._v, self._pos, self._vel, self._rot = q, v, pos, vel, rot
+        self._force_true[:] = force
+        self._tau = self._tau_applied = tau
+        self._k = steps
+        sensor = self.force_sensor
+        if not sensor.exact:
+            sensor._k = steps  # noise rows 0 … steps−1 consumed
+            if sensor.filter.alpha < 1.0:
+                sensor.filter.y[:] = filter_y
+                sensor.filter._primed = True
 
     def _advance_general(self, tau: np.ndarray) -> None:
         """One control period of any plant, integrator and actuator (``tau`` after the limits)."""
@@ -490,8 +510,20 @@ class Simulator:
         ctrl_step = controller.step
         apply, measure = self._apply, self._measure
 
+        # the compiled kernel when it covers this trial (impctl.sim.kernel), else the loop below
+        plan = None if (should_stop is not None and should_stop()) else kernel.plan(self, controller)
+        if plan is not None:
+            log_err = np.empty((n_steps, 6))
+            logs = {"q": log_q, "v": log_v, "tau": log_tau, "wm": log_wm, "wt": log_wt, "pos": log_pos,
+                    "rot": log_rot, "pose_error": log_err}
+            n, ok = kernel.run_trial(plan, self, self._q, self._v, n_steps, log_pd, log_vd, log_ad, logs)
+            info_logs["pose_error"] = log_err
+            if ok:
+                measure()  # the sample after the last step, as the loop below takes it
+            else:
+                self._diverge()
         k = 0
-        for k in range(n_steps):
+        for k in range(n_steps if plan is None else 0):  # the Python loop (none when the kernel ran)
             if should_stop is not None and should_stop():
                 self._status, self._message = "stopped", f"stopped by request at t = {log_t[k]:.4f} s (signal)"
                 k -= 1
@@ -555,7 +587,8 @@ class Simulator:
             if not ok:
                 break
             qm, vm, wm, _, actuators = measure()
-        n = k + 1
+        if plan is None:
+            n = k + 1
         return Trajectory(
             t=log_t[:n],
             q=log_q[:n],

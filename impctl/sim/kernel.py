@@ -1,0 +1,136 @@
+"""The optional compiled closed-loop kernel (issue #17), chosen by :meth:`Simulator.run`.
+
+The package ``impctl-kernel`` (``kernel/`` in the repository, built by ``make`` with
+scikit-build-core and nanobind against the installed ``pin`` wheel's own libpinocchio) provides
+the module ``_impctl_kernel``: a whole trial of the rigid plant (semi-implicit Euler, Pinocchio's
+articulated-body algorithm with the contact force at the tool), or RK4, a Kelvin–Voigt plane or free
+space, the F/T sensor's noise and first-order low-pass, torque limits, the divergence bound and
+the built-in Cartesian impedance controller, in C++. Nothing above ``sim/`` knows whether it is
+there: :meth:`Simulator.run` asks :func:`plan` whether the trial is one the kernel covers and
+otherwise runs its Python loop. A controller takes part only through its documented
+:meth:`~impctl.controllers.base.Controller.compiled_form` (None for every Python-only
+controller), never by the simulator reading its state.
+
+Covered (everything else, and every trial when the module is missing or ``IMPCTL_KERNEL=0`` is
+set, runs the pure-Python path, which is the reference): a rigid :class:`~impctl.sim.plant.Plant`
+without friction or joint damping, ``semi_implicit_euler`` or ``rk4``, an ideal actuator, no sensing
+delay, exact joint sensors, :class:`~impctl.sim.contact.FreeSpace` or
+:class:`~impctl.sim.contact.SpringDamperPlane`, nq = nv = 6, and a controller whose
+``compiled_form()`` is the Cartesian impedance law. The kernel agrees with the Python path to
+≤ 1e-12 (tests/test_kernel.py): the Pinocchio calls are the same compiled instantiations, only the
+rounding of the small dense products differs (Eigen against BLAS/LAPACK).
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+from typing import Any
+
+import numpy as np
+
+ENV_VAR = "IMPCTL_KERNEL"  # "0" / "off": always the Python path
+MODULE = "_impctl_kernel"
+
+_module: Any = None
+_import_error: str | None = None
+
+
+def _load() -> Any:
+    global _module, _import_error
+    if _module is None and _import_error is None:
+        try:
+            import _impctl_kernel  # type: ignore[import-not-found]
+
+            _module = _impctl_kernel
+        except ImportError as exc:  # not built, or built against another libpinocchio
+            _import_error = str(exc)
+    return _module
+
+
+def enabled() -> bool:
+    """False when the environment variable ``IMPCTL_KERNEL`` is 0/off/false/no."""
+    return os.environ.get(ENV_VAR, "1").strip().lower() not in ("0", "off", "false", "no")
+
+
+def describe() -> str:
+    """One line for ``impctl list``: whether the compiled kernel is installed and used (without
+    importing it: ``impctl list`` stays fast)."""
+    if importlib.util.find_spec(MODULE) is None:
+        return "not installed: pure-Python loop (make builds it: pip install --no-build-isolation ./kernel)"
+    try:
+        from importlib.metadata import version
+
+        label = f"impctl-kernel {version('impctl-kernel')}"
+    except Exception:  # a build tree on the path rather than an installed distribution
+        label = MODULE
+    if not enabled():
+        return f"installed ({label}), switched off by {ENV_VAR}: pure-Python loop"
+    return (f"installed ({label}): rigid plant + plane contact + F/T sensor + Cartesian impedance trials run "
+            "compiled, everything else in Python")
+
+
+def available() -> bool:
+    """True when the compiled module imports (it is then loaded)."""
+    return _load() is not None
+
+
+def covers(sim, controller) -> bool:
+    """Whether the kernel covers a trial of ``sim`` with ``controller`` (the rules of the module
+    docstring; whether the module is installed is not asked)."""
+    from .contact import FreeSpace, SpringDamperPlane
+    from .plant import Plant
+
+    plant, env = sim.plant, sim.environment
+    if type(plant) is not Plant or plant.has_dissipation or plant.nq != 6 or plant.nv != 6:
+        return False
+    if sim.integrator not in ("semi_implicit_euler", "rk4") or not sim.actuator.ideal or sim._sense_line.delay:
+        return False
+    if not sim.joint_sensor.exact or type(env) not in (FreeSpace, SpringDamperPlane):
+        return False
+    form = controller.compiled_form() if hasattr(controller, "compiled_form") else None
+    return form is not None and form.get("kind") == "cartesian_impedance"
+
+
+def plan(sim, controller) -> dict | None:
+    """The kernel's arguments for this trial (after ``sim``'s reset and the controller's), or None
+    when the kernel is absent, switched off, or does not cover the trial (:func:`covers`)."""
+    if not enabled() or _load() is None or not covers(sim, controller):
+        return None
+    sensor = sim.force_sensor
+    return {"plant": sim.plant, "env": sim.environment, "form": controller.compiled_form(),
+            "noise": sensor._noise, "alpha": float(sensor.filter.alpha)}
+
+
+def run_trial(p: dict, sim, q0: np.ndarray, v0: np.ndarray, n_steps: int, pd, vd, ad, logs: dict) -> tuple[int, bool]:
+    """Run the trial planned by :func:`plan` into the preallocated ``logs`` (q, v, tau, wm, wt, pos,
+    rot, pose_error: (n_steps, …) C-contiguous float arrays). Returns (steps completed, ok)."""
+    k = _module
+    plant, env, form = p["plant"], p["env"], p["form"]
+    plane = type(env).__name__ == "SpringDamperPlane"
+    limits = plant.torque_limit if plant.torque_limit is not None else np.zeros(0)
+    cplant = k.Plant(
+        plant.model, plant.frame_id, np.ascontiguousarray(limits, dtype=float), 1 if plane else 0,
+        np.ascontiguousarray(env.normal if plane else np.zeros(3), dtype=float),
+        float(env._offset) if plane else 0.0, float(env.stiffness) if plane else 0.0,
+        float(env.damping) if plane else 0.0,
+    )
+    cctrl = k.CartesianImpedance(
+        form["model"], int(form["frame_id"]), np.ascontiguousarray(form["G"], dtype=float),
+        np.ascontiguousarray(form["R_dT"], dtype=float), float(form["lam2"]), bool(form["force_feedback"]),
+    )
+    noise = p["noise"]
+    noise = np.zeros(0) if noise is None else np.ascontiguousarray(noise[:n_steps], dtype=float)
+    if noise.size and noise.shape[0] < n_steps:
+        raise ValueError("the F/T sensor drew fewer noise samples than the trial has steps")
+    filter_y = np.zeros(6)
+    done, status = k.run_trial(
+        cplant, cctrl, np.ascontiguousarray(q0, dtype=float), np.ascontiguousarray(v0, dtype=float), int(n_steps),
+        int(sim.substeps), float(sim.physics_dt), sim.integrator == "rk4", noise, p["alpha"], pd, vd, ad,
+        float(sim._bound2),
+        logs["q"], logs["v"], logs["tau"], logs["wm"], logs["wt"], logs["pos"], logs["rot"], logs["pose_error"],
+        filter_y,
+    )
+    q, v, pos, vel, rot, f = k.plant_state(cplant)
+    sim._adopt_kernel_state(q, v, pos, vel, rot.reshape(3, 3), f, logs["tau"][done - 1].copy(), done, filter_y)
+    return done, status == 0
