@@ -212,103 +212,121 @@ def _run_scenario(scenario, out_dir, viewer, plots, progress, should_stop, exper
         params = exp.controller.trial_parameters()
         if params:
             traj.metadata["controller_parameters"] = params
+        if k == 1 and worker is not None:
+            latest["traj"] = traj
         return traj
 
     result = RunResult(summary={}, out_dir=out_dir)
-    if exp.learner is None:
-        traj = run_trial(1, np.random.default_rng(scenario.seed), np.random.default_rng([scenario.seed, 1]))
-        metrics = metrics_of(traj)
-        if traj.status in ("diverged", "stopped"):  # stopped: a signal; the part simulated is kept
-            status, reason = traj.status, traj.message
-        else:
-            reasons = assess(traj, metrics)
-            status, reason = ("failed", "; ".join(reasons)) if reasons else ("ok", "")
-        traj.status, traj.message = status, reason
-        metrics["status"] = status
-        extra = {"status_reason": reason, "message": reason} if reason else None
-        result.summary = _summary(scenario, status, metrics, [], extra)
-        result.trajectories = {"": traj}
-        if progress:
-            progress(1, 1, metrics)
-    else:
-        stop = make_stop_rule(scenario)
-        assert scenario.learner is not None
-        keep_all = scenario.learner.keep_trials == "all"
-        finished: list = []
-        resolved = scenario.to_dict()  # once, not after every trial
-
-        def on_trial(record):
-            # summary.json after every trial: a crash or Ctrl-C keeps what finished
-            finished.append(record)
+    latest: dict = {}  # the first trial's trajectory, for the output worker
+    # a learning run's figures and viewer.html are prepared in a worker process while its trials
+    # run (impctl.outputs.OutputWorker); a single run, or a process that may not fork, writes
+    # them at the end (PlotWriter, in this process's forked workers)
+    worker = _output_worker(exp, out_dir, plots, viewer) if exp.learner is not None else None
+    try:
+        if exp.learner is None:
+            traj = run_trial(1, np.random.default_rng(scenario.seed), np.random.default_rng([scenario.seed, 1]))
+            metrics = metrics_of(traj)
+            if traj.status in ("diverged", "stopped"):  # stopped: a signal; the part simulated is kept
+                status, reason = traj.status, traj.message
+            else:
+                reasons = assess(traj, metrics)
+                status, reason = ("failed", "; ".join(reasons)) if reasons else ("ok", "")
+            traj.status, traj.message = status, reason
+            metrics["status"] = status
+            extra = {"status_reason": reason, "message": reason} if reason else None
+            result.summary = _summary(scenario, status, metrics, [], extra)
+            result.trajectories = {"": traj}
             if progress:
-                progress(record["k"], stop.max_trials, record)
-            if out_dir is not None:
-                write_summary(out_dir, _summary(scenario, "running", {}, finished, resolved=resolved),
-                              checkpoint=True)
+                progress(1, 1, metrics)
+        else:
+            stop = make_stop_rule(scenario)
+            assert scenario.learner is not None
+            keep_all = scenario.learner.keep_trials == "all"
+            finished: list = []
+            resolved = scenario.to_dict()  # once, not after every trial
 
-        lr = run_trials(
-            run_trial,
-            exp.controller,
-            exp.learner,
-            stop,
-            seed=scenario.seed,
-            trial_metrics=metrics_of,
-            on_trial=on_trial,
-            should_stop=should_stop,
-            retain=None if keep_all else _first_best_last(exp.learner),
-            assess=assess,
-        )
-        trajectories = lr.trajectories
-        ks = sorted(trajectories)
-        learned = exp.learner.result()
-        # the learner's own notion of its best trial (e.g. Roveda's optimal iteration) wins over
-        # the stop metric's; without either, the last ok trial; never a trial that failed
-        best = pick_best_trial(lr.trials, learned.get("best_trial"), lr.best_trial, ks[-1])
-        chosen = ks if keep_all else sorted({ks[0], ks[-1]} | ({best} if best in trajectories else set()))
-        kept = {k: trajectories[k] for k in chosen}
-        if learned.get("best_trial") is not None and learned["best_trial"] != best:
-            # the learner picked a trial that failed a task condition: not a result to show
-            rejected = next((t for t in lr.trials if t["k"] == learned["best_trial"]), {})
-            learned = {**learned, "best_trial": best, "learner_best_trial_rejected": {
-                "k": rejected.get("k"), "status": rejected.get("status"), "reason": rejected.get("reason", "")}}
-        result.trajectories = {f"trial_{k:03d}": kept[k] for k in kept}
-        n_bad = sum(t["status"] != "ok" for t in lr.trials)
-        metrics = {
-            "trials_run": len(lr.trials),
-            "trials_not_ok": n_bad,
-            "best_trial": best,
-            "stop_reason": lr.stop_reason,
-            "first": lr.trials[0],
-            "last": lr.trials[-1],
-            "learned": learned,
-        }
-        extra = {"status_reason": lr.status_reason} if lr.status_reason else None
-        result.summary = _summary(scenario, lr.status, metrics, lr.trials, extra)
-    if out_dir is not None:
-        def tell(message: str) -> None:
-            if output_progress is not None:
-                output_progress(message)
+            def on_trial(record):
+                # summary.json after every trial: a crash or Ctrl-C keeps what finished
+                finished.append(record)
+                if "traj" in latest:  # the first trial: the output worker draws its figures now
+                    worker.trial(f"trial_{record['k']:03d}", latest.pop("traj"))
+                if progress:
+                    progress(record["k"], stop.max_trials, record)
+                if out_dir is not None:
+                    write_summary(out_dir, _summary(scenario, "running", {}, finished, resolved=resolved),
+                                  checkpoint=True)
 
-        result.files.append(write_summary(out_dir, result.summary))
-        # the figures (the costliest output) are rendered in worker processes where that is
-        # safe (impctl.outputs.PlotWriter) while this process writes the trajectories and viewer
-        writer = _plots(out_dir, result, tell) if plots else None
-        try:
-            if outputs.trajectory:
-                tell("trajectory.npz")
-                path = out_dir / "trajectory.npz"
-                single = result.trajectories.get("")
-                save_trajectories(path, single if single is not None else result.trajectories)
-                result.files.append(path)
-            if viewer:
-                tell("viewer.html")
-                result.files.extend(_viewer(out_dir, exp, result))
-        except BaseException:
+            lr = run_trials(
+                run_trial,
+                exp.controller,
+                exp.learner,
+                stop,
+                seed=scenario.seed,
+                trial_metrics=metrics_of,
+                on_trial=on_trial,
+                should_stop=should_stop,
+                retain=None if keep_all else _first_best_last(exp.learner),
+                assess=assess,
+            )
+            trajectories = lr.trajectories
+            ks = sorted(trajectories)
+            learned = exp.learner.result()
+            # the learner's own notion of its best trial (e.g. Roveda's optimal iteration) wins over
+            # the stop metric's; without either, the last ok trial; never a trial that failed
+            best = pick_best_trial(lr.trials, learned.get("best_trial"), lr.best_trial, ks[-1])
+            chosen = ks if keep_all else sorted({ks[0], ks[-1]} | ({best} if best in trajectories else set()))
+            kept = {k: trajectories[k] for k in chosen}
+            if learned.get("best_trial") is not None and learned["best_trial"] != best:
+                # the learner picked a trial that failed a task condition: not a result to show
+                rejected = next((t for t in lr.trials if t["k"] == learned["best_trial"]), {})
+                learned = {**learned, "best_trial": best, "learner_best_trial_rejected": {
+                    "k": rejected.get("k"), "status": rejected.get("status"), "reason": rejected.get("reason", "")}}
+            result.trajectories = {f"trial_{k:03d}": kept[k] for k in kept}
+            n_bad = sum(t["status"] != "ok" for t in lr.trials)
+            metrics = {
+                "trials_run": len(lr.trials),
+                "trials_not_ok": n_bad,
+                "best_trial": best,
+                "stop_reason": lr.stop_reason,
+                "first": lr.trials[0],
+                "last": lr.trials[-1],
+                "learned": learned,
+            }
+            extra = {"status_reason": lr.status_reason} if lr.status_reason else None
+            result.summary = _summary(scenario, lr.status, metrics, lr.trials, extra)
+        if out_dir is not None:
+            def tell(message: str) -> None:
+                if output_progress is not None:
+                    output_progress(message)
+
+            result.files.append(write_summary(out_dir, result.summary))
+            if worker is not None:  # figures and viewer.html in the output worker, meanwhile the .npz here
+                worker.finish(result.summary, result.trajectories)
+            # else the figures (the costliest output) are rendered in worker processes where that
+            # is safe (impctl.outputs.PlotWriter) while this process writes the trajectories and viewer
+            writer = _plots(out_dir, result, tell) if plots and worker is None else None
+            try:
+                if outputs.trajectory:
+                    tell("trajectory.npz")
+                    path = out_dir / "trajectory.npz"
+                    single = result.trajectories.get("")
+                    save_trajectories(path, single if single is not None else result.trajectories)
+                    result.files.append(path)
+                if viewer and worker is None:
+                    tell("viewer.html")
+                    result.files.extend(_viewer(out_dir, exp, result))
+            except BaseException:
+                if writer is not None:
+                    writer.cancel()
+                raise
             if writer is not None:
-                writer.cancel()
-            raise
-        if writer is not None:
-            result.files.extend(writer.wait())
+                result.files.extend(writer.wait())
+            if worker is not None:
+                result.files.extend(worker.wait(tell))
+    except BaseException:
+        if worker is not None:
+            worker.cancel()  # the run failed or was aborted: what the worker finished stays
+        raise
     return result
 
 
@@ -319,18 +337,21 @@ def _plots(out_dir: Path, result: RunResult, tell: Callable[[str], None]):
                       progress=lambda i, n, name: tell(f"plot {i}/{n} {name}")).start()
 
 
-def _viewer(out_dir: Path, exp: Experiment, result: RunResult) -> list[Path]:
-    from .viewing import environment_for_viewer, trial_labels, viewer_trials
-    from .viz.viewer import write_viewer_html  # meshcat: imported only when a page is written
+def _output_worker(exp: Experiment, out_dir: Path | None, plots: bool, viewer: bool):
+    """An :class:`impctl.outputs.OutputWorker` for a learning run that writes figures or a viewer
+    page, when this process may fork one; else None (the outputs are written at the end)."""
+    if out_dir is None or not (plots or viewer):
+        return None
+    from .outputs import OutputWorker, may_fork_worker
 
-    resolved = exp.scenario.to_dict()
-    shown = viewer_trials(result.summary, result.trajectories)  # first, best, last
-    path = write_viewer_html(
-        out_dir / "viewer.html",
-        exp.robot,
-        shown,
-        environment=environment_for_viewer(resolved, exp.tool_position0_m),
-        title=exp.scenario.name,
-        labels=trial_labels(result.summary, shown),
-    )
-    return [Path(path)]
+    if not may_fork_worker():
+        return None
+    return OutputWorker(out_dir, plots=plots, viewer=viewer, robot=exp.robot, resolved=exp.scenario.to_dict(),
+                        tool_position0_m=exp.tool_position0_m, title=exp.scenario.name)
+
+
+def _viewer(out_dir: Path, exp: Experiment, result: RunResult) -> list[Path]:
+    from .outputs import viewer_page
+
+    return [viewer_page(out_dir, exp.robot, exp.scenario.to_dict(), exp.tool_position0_m, exp.scenario.name,
+                        result.summary, result.trajectories)]

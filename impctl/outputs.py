@@ -222,13 +222,14 @@ class PlotWriter:
 
     def __init__(self, out_dir: Path, summary: dict, trajectories: dict[str, Trajectory],
                  progress: Callable[[int, int, str], None] | None = None, trials=None, overview: bool = True,
-                 workers: int | None = None):
+                 workers: int | None = None, skip: Iterable[str] = ()):
         from .viz.plots import figure_makers
 
         self.out_dir = Path(out_dir)
-        self.makers = list(figure_makers(summary, trajectories, trials, overview))  # checks inputs
+        skip = set(skip)  # file names written elsewhere (figures drawn early by an OutputWorker)
+        self.makers = [(name, make) for name, make in figure_makers(summary, trajectories, trials, overview)
+                       if name not in skip]  # checks inputs
         self.progress = progress
-        self.args = (summary, trajectories, trials, overview)
         self.workers = parallel_workers(len(self.makers)) if workers is None else workers
         self._pool: Any = None  # a multiprocessing Pool while the workers render
         self._results: list = []
@@ -273,11 +274,9 @@ class PlotWriter:
     def wait(self) -> list[Path]:
         """The paths written, in figure order; raises what a worker raised."""
         if self._pool is None:
-            from .viz.plots import write_plots
+            from .viz.plots import write_figures
 
-            summary, trajectories, trials, overview = self.args
-            return list(write_plots(self.out_dir, summary, trajectories, progress=self.progress,
-                                    trials=trials, overview=overview))
+            return write_figures(self.out_dir, self.makers, progress=self.progress)
         try:
             paths = {index: result.get() for index, result in self._results}
             self._pool.join()
@@ -288,3 +287,283 @@ class PlotWriter:
         finally:
             self._pool = None
         return [Path(paths[i]) for i in sorted(paths) if paths[i] is not None]
+
+
+# --------------------------------------------------------------------------------------------
+# a learning run's outputs, prepared while its trials run
+# --------------------------------------------------------------------------------------------
+
+def _cores() -> int:
+    import os
+
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not Linux
+        return os.cpu_count() or 1
+
+
+def may_fork_worker() -> bool:
+    """Whether this process may fork an :class:`OutputWorker`: fork is available, this is a
+    single-threaded process that is not itself a worker of a process pool (a sweep's), and the
+    machine has more than one core (the same rule as :func:`parallel_workers`)."""
+    import multiprocessing
+    import threading
+
+    if "fork" not in multiprocessing.get_all_start_methods():
+        return False
+    if threading.active_count() > 1 or multiprocessing.parent_process() is not None:
+        return False
+    return _cores() >= 2
+
+
+class OutputError(ImpctlError):
+    """Writing an output failed in the :class:`OutputWorker` (the message names what and why)."""
+
+
+
+def viewer_page(out_dir: Path, robot, resolved: dict, tool_position0_m, title: str, summary: dict,
+                trajectories: dict[str, Trajectory]) -> Path:
+    """Write ``viewer.html`` of a run: the trials the viewer shows (first, best, last)."""
+    from .viewing import environment_for_viewer, trial_labels, viewer_trials
+    from .viz.viewer import write_viewer_html  # meshcat: imported only when a page is written
+
+    shown = viewer_trials(summary, trajectories)
+    return Path(write_viewer_html(Path(out_dir) / "viewer.html", robot, shown,
+                                  environment=environment_for_viewer(resolved, tool_position0_m),
+                                  title=title, labels=trial_labels(summary, shown)))
+
+
+def _prepare_imports(plots: bool, viewer: bool) -> None:
+    """Import what the outputs need (about 0.35 s for matplotlib, 0.4 s for the viewer's meshcat,
+    pyzmq, IPython and pinocchio's visualiser)."""
+    import warnings
+
+    if plots:
+        import matplotlib.backends.backend_agg  # noqa: F401
+        import matplotlib.figure  # noqa: F401
+
+        from .viz import plots as _plots  # noqa: F401
+    if viewer:
+        with warnings.catch_warnings():  # meshcat's server module imports a deprecated pyzmq ioloop
+            warnings.simplefilter("ignore", DeprecationWarning)
+            import meshcat.geometry  # noqa: F401
+            import pinocchio.visualize  # noqa: F401
+            import umsgpack  # noqa: F401
+
+            from .viz import viewer as _viewer  # noqa: F401
+
+
+def _serve(conn, other, job: dict) -> None:
+    """The :class:`OutputWorker` process: prepare, then serve the run's messages (see there)."""
+    import os
+    import signal
+    import threading
+    import traceback
+
+    for sig in (signal.SIGINT, signal.SIGTERM, getattr(signal, "SIGHUP", None)):
+        if sig is not None:  # the run decides (a stopped run still writes its outputs); it kills us
+            signal.signal(sig, signal.SIG_IGN)
+    other.close()  # the run's end: when the run dies, recv() sees EOF and this process ends
+    lock = threading.Lock()  # progress comes from the figure pool's result thread too
+
+    def send(*msg) -> None:
+        with lock:
+            conn.send(msg)
+
+    out_dir = Path(job["out_dir"])
+    early: dict[str, bytes] = {}  # file name -> PNG, figures drawn before the run ended
+    trajectories: dict[str, Trajectory] = {}
+    try:
+        _prepare_imports(job["plots"], job["viewer"])
+        while True:
+            try:
+                msg = conn.recv()
+            except EOFError:
+                return  # the run ended without asking for outputs (it failed or was killed)
+            if msg[0] == "trial":  # a finished trial whose per-trial figures can be drawn now
+                _draw_early(job, msg[1], msg[2], early)
+            elif msg[0] == "trajectory":
+                trajectories[msg[1]] = msg[2]
+            elif msg[0] == "finish":
+                summary = msg[1]
+                written = _finish(out_dir, job, summary, trajectories, early, send)
+                send("done", [str(p) for p in written])
+                return
+    except BaseException as exc:  # noqa: BLE001 - every failure goes back to the run
+        try:
+            send("error", type(exc).__name__, str(exc), isinstance(exc, ImpctlError), traceback.format_exc())
+        except OSError:
+            pass
+    finally:
+        conn.close()
+        os._exit(0)  # no atexit handlers or inherited finalizers of the run in this process
+
+
+def _draw_early(job: dict, key: str, traj: Trajectory, early: dict[str, bytes]) -> None:
+    """The per-trial figures of a finished trial, as PNG in memory (they use the trajectory and the
+    resolved scenario only). A figure that fails here is left to the end, where it is drawn again
+    and its error reported."""
+    from .viz.plots import figure_makers, png_bytes
+
+    stub = {"scenario": job["resolved"], "metrics": {}, "trials": []}
+    drawn: dict[str, bytes] = {}
+    try:
+        for name, make in figure_makers(stub, {key: traj}, trials=[key], overview=False):
+            fig = make()
+            if fig is not None:
+                drawn[name] = png_bytes(fig)
+                fig.clear()
+    except Exception:  # noqa: BLE001 - reported when the end draws it again
+        return
+    early.update(drawn)
+
+
+def _finish(out_dir: Path, job: dict, summary: dict, trajectories: dict[str, Trajectory],
+            early: dict[str, bytes], send) -> list[Path]:
+    """At the end of the run: the figures in forked workers while this process writes viewer.html."""
+    from .trajectory import atomic_write_bytes
+
+    writer = None
+    names: list[str] = []
+    if job["plots"]:
+        from .viz.plots import figure_makers
+
+        names = [name for name, _ in figure_makers(summary, trajectories)]
+        n = len(names)
+        done = {"n": 0}
+
+        def progress(_i, _n, name):
+            done["n"] += 1
+            send("progress", f"plot {done['n']}/{n} {name}")
+
+        reuse = [name for name in names if name in early]
+        todo = n - len(reuse)
+        writer = PlotWriter(out_dir, summary, trajectories, progress, skip=set(reuse),
+                            workers=min(_cores(), todo, 4) if todo > 1 else 0)
+        writer.start()
+    try:
+        paths: dict[str, Path] = {}
+        for name in names:
+            if name in early:
+                paths[name] = out_dir / name
+                atomic_write_bytes(paths[name], early[name])
+                done["n"] += 1
+                send("progress", f"plot {done['n']}/{len(names)} {name}")
+        viewer = None
+        if job["viewer"]:
+            send("progress", "viewer.html")
+            viewer = viewer_page(out_dir, job["robot"], job["resolved"], job["tool_position0_m"], job["title"],
+                                 summary, trajectories)
+        if writer is not None:
+            paths.update({p.name: p for p in writer.wait()})
+    except BaseException:
+        if writer is not None:
+            writer.cancel()
+        raise
+    written = [paths[name] for name in names if name in paths]
+    return written + ([viewer] if viewer is not None else [])
+
+
+class OutputWorker:
+    """A process, forked when a learning run starts, that writes the run's figures and viewer.html.
+
+    While the trials run (on the other core) it imports matplotlib and the viewer's libraries
+    (meshcat, pinocchio's visualiser), which the run no longer waits for, and it draws the first
+    trial's per-trial figures as soon as that trial is done (:meth:`trial`; kept in memory and
+    written at the end when that trial is still one of the first, best and last). At the end
+    (:meth:`finish`) it gets the summary and the kept trajectories, one message each (no second
+    copy of them all in the run's process), renders the remaining figures in workers forked from
+    it (:class:`PlotWriter`, matplotlib already imported) and writes viewer.html meanwhile, while
+    the run's process writes trajectory.npz; :meth:`wait` shows its progress and returns the paths.
+
+    Every file is written atomically into the run's folder, which the run holds locked and
+    records in its manifest. A failure in the worker is raised by :meth:`wait` in the run
+    (:class:`OutputError`, an :class:`ImpctlError`'s message unchanged); a worker that died says so
+    with its exit code. The worker ignores the run's signals: the run decides, and :meth:`cancel`
+    kills it (the files it finished stay).
+    """
+
+    def __init__(self, out_dir: Path, *, plots: bool, viewer: bool, robot=None, resolved: dict | None = None,
+                 tool_position0_m=None, title: str = ""):
+        import multiprocessing
+
+        ctx = multiprocessing.get_context("fork")
+        self._conn, child = ctx.Pipe(duplex=True)
+        job = {"out_dir": str(out_dir), "plots": plots, "viewer": viewer, "robot": robot,
+               "resolved": resolved or {}, "tool_position0_m": tool_position0_m, "title": title}
+        # not a daemon: it forks the figure workers itself; it ends on EOF when the run dies
+        self._proc = ctx.Process(target=_serve, args=(child, self._conn, job), name="impctl-outputs", daemon=False)
+        self._proc.start()
+        child.close()
+        self.plots = plots
+        self._finished = False
+
+    def _send(self, *msg) -> None:
+        try:
+            self._conn.send(msg)
+        except (BrokenPipeError, ConnectionResetError, EOFError):
+            self._raise_dead()
+
+    def trial(self, key: str, traj: Trajectory) -> None:
+        """Trial ``key`` is done: draw its per-trial figures now."""
+        if self.plots:
+            self._send("trial", key, traj)
+
+    def finish(self, summary: dict, trajectories: dict[str, Trajectory]) -> None:
+        """The run is done: write its figures and viewer.html (returns at once; :meth:`wait`)."""
+        for key, traj in trajectories.items():
+            self._send("trajectory", key, traj)
+        self._send("finish", summary)
+        self._finished = True
+
+    def wait(self, progress: Callable[[str], None] | None = None) -> list[Path]:
+        """The paths written (figures in file order, then viewer.html); shows the worker's progress."""
+        try:
+            while True:
+                try:
+                    msg = self._conn.recv()
+                except (EOFError, ConnectionResetError):
+                    self._raise_dead()
+                if msg[0] == "progress":
+                    if progress is not None:
+                        progress(msg[1])
+                elif msg[0] == "done":
+                    self.close()
+                    return [Path(p) for p in msg[1]]
+                elif msg[0] == "error":
+                    self.close()
+                    _, kind, text, is_input_error, tb = msg
+                    if is_input_error:
+                        raise OutputError(text)
+                    raise OutputError(f"writing the outputs failed in the output worker: {kind}: {text}\n{tb}")
+        except BaseException:
+            self.cancel()  # e.g. a second Ctrl-C: the files the worker finished stay
+            raise
+
+    def _raise_dead(self):
+        try:  # the worker's last word, when it failed before it ended
+            while self._conn.poll():
+                msg = self._conn.recv()
+                if msg[0] == "error":
+                    self.close()
+                    raise OutputError(f"writing the outputs failed in the output worker: {msg[1]}: {msg[2]}")
+        except (EOFError, OSError):
+            pass
+        self._proc.join(timeout=5.0)
+        code = self._proc.exitcode
+        self.close()
+        raise OutputError(f"the output worker (figures, viewer.html) ended before writing them "
+                          f"(exit code {code}); run again, or write the figures with: impctl plot DIR")
+
+    def cancel(self) -> None:
+        """Stop the worker (the run failed or was aborted); what it finished stays."""
+        if self._proc.is_alive():
+            self._proc.kill()
+        self.close()
+
+    def close(self) -> None:
+        self._conn.close()
+        self._proc.join(timeout=30.0)  # it ends right after its last message
+        if self._proc.is_alive():
+            self._proc.kill()
+            self._proc.join()

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 import shutil
 
 import pytest
@@ -160,3 +161,84 @@ def test_a_failing_plot_worker_fails_the_writer(learning_run, tmp_path, monkeypa
     monkeypatch.setattr(plots, "figure_tracking", lambda *a: None)  # nothing else to draw
     with pytest.raises(ValueError, match="metrics figure broken"):
         PlotWriter(tmp_path, summary, trajectories, workers=2, trials=[]).start().wait()
+
+
+# --- the output worker (impctl.outputs.OutputWorker): a learning run's figures and viewer.html,
+# prepared while the trials run -------------------------------------------------------------------
+
+SHORT = ["simulation.duration_s=0.3", "reference.duration=0.3", "learner.trials=4"]
+
+
+def _run_li_ge(out, monkeypatch=None, worker=True, sets=()):
+    from impctl import outputs
+    from impctl.experiment import run_scenario
+    from impctl.scenario import load_scenario
+
+    if not worker:
+        monkeypatch.setattr(outputs, "may_fork_worker", lambda: False)
+    return run_scenario(load_scenario("li_ge_free", [*SHORT, *sets]), out)
+
+
+def test_the_output_worker_writes_the_same_files_as_the_run_itself(tmp_path, monkeypatch):
+    from impctl.outputs import may_fork_worker
+
+    if not may_fork_worker():
+        pytest.skip("this process may not fork an output worker (threads, one core, or a pool worker)")
+    with_worker = _run_li_ge(tmp_path / "worker")
+    alone = _run_li_ge(tmp_path / "alone", monkeypatch, worker=False)
+    names = sorted(p.name for p in with_worker.files)
+    assert names == sorted(p.name for p in alone.files)
+    assert {"viewer.html", "tracking.png", "metrics_per_trial.png", "impedance_error_trial_001.png"} <= set(names)
+    for name in names:
+        if name.endswith(".png"):  # the same pixels, wherever they were drawn
+            assert (tmp_path / "worker" / name).read_bytes() == (tmp_path / "alone" / name).read_bytes(), name
+    # the same page (meshcat names its objects with time-based UUIDs: compare the trials it offers)
+    pages = [(tmp_path / d / "viewer.html").read_text() for d in ("worker", "alone")]
+    options = [re.findall(r'<option value="([^"]+)">([^<]+)</option>', page) for page in pages]
+    assert options[0] == options[1] and len(options[0]) >= 2, options  # first, best, last
+    manifest = json.loads((tmp_path / "worker" / MANIFEST_NAME).read_text())
+    assert manifest["status"] == "complete" and set(manifest["files"]) == set(names)
+
+
+def test_a_failure_in_the_output_worker_fails_the_run_with_its_message(tmp_path):
+    from impctl.outputs import OutputError, may_fork_worker
+    from impctl.viz import plots
+
+    if not may_fork_worker():
+        pytest.skip("this process may not fork an output worker")
+    original = plots.figure_metrics_per_trial
+    plots.figure_metrics_per_trial = lambda summary: 1 / 0  # the forked worker inherits it
+    try:
+        with pytest.raises(OutputError, match="ZeroDivisionError: division by zero"):
+            _run_li_ge(tmp_path)
+    finally:
+        plots.figure_metrics_per_trial = original
+    manifest = json.loads((tmp_path / MANIFEST_NAME).read_text())
+    assert manifest["status"] == "incomplete"  # the next run into the folder cleans it by output names
+    assert (tmp_path / "trajectory.npz").is_file()  # what was finished stays
+
+
+def test_an_output_worker_that_dies_is_reported_with_its_exit_code(tmp_path, monkeypatch):
+    import os
+
+    from impctl import outputs
+
+    if not outputs.may_fork_worker():
+        pytest.skip("this process may not fork an output worker")
+    monkeypatch.setattr(outputs, "_finish", lambda *args: os._exit(3))  # dies at the end, as if killed
+    with pytest.raises(outputs.OutputError, match=r"ended before writing them \(exit code 3\)"):
+        _run_li_ge(tmp_path)
+
+
+def test_figures_drawn_early_are_written_at_the_end_and_not_drawn_again(learning_run, tmp_path):
+    from impctl.outputs import _finish, load_results
+
+    summary, trajectories = load_results(learning_run[0])
+    job = {"plots": True, "viewer": False}
+    messages = []
+    early = {"impedance_error_trial_001.png": b"drawn while the trials ran"}
+    written = _finish(tmp_path, job, summary, trajectories, early, lambda *m: messages.append(m))
+    assert (tmp_path / "impedance_error_trial_001.png").read_bytes() == b"drawn while the trials ran"
+    assert sorted(p.name for p in written) == sorted(p.name for p in learning_run[0].glob("*.png"))
+    n = len([m for m in messages if m[0] == "progress"])
+    assert n and messages[-1][1].startswith(f"plot {n}/{n} ")  # one progress line per figure

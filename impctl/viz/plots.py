@@ -86,9 +86,33 @@ def png_bytes(fig) -> bytes:
     """
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
+    _pin_titles(fig)
     buf = io.BytesIO()
     FigureCanvasAgg(fig).print_png(buf)
     return buf.getvalue()
+
+
+def _pin_titles(fig) -> None:
+    """Fix each axes title where matplotlib would put it anyway (``y = 1``, above the axes).
+
+    Matplotlib places a title at every draw (and at every pass of the constrained layout): it
+    measures the x axis, when its ticks are at the top, and the y axis's offset text (a "1e-5"
+    multiplier), which may push the title up. Measuring updates every tick of the axes once more,
+    about 15 % of ``metrics_per_trial.png``'s drawing. Neither applies to an axes with its x ticks
+    at the bottom, no twin or child axes and no y offset text, so its title is pinned at ``y = 1``
+    (through ``set_title``'s own switch, ``_autotitlepos``); the image is byte-identical. Call after
+    the data is plotted (the offset text depends on the limits).
+    """
+    for ax in fig.axes:
+        if getattr(ax, "_autotitlepos", False) is not None or not ax.get_title():
+            continue  # placed by hand already, a matplotlib without the switch, or no title
+        if (ax.xaxis.get_ticks_position() != "bottom" or ax.xaxis.get_label_position() != "bottom"
+                or ax.child_axes or len(ax._twinned_axes.get_siblings(ax)) > 1):
+            continue
+        formatter = ax.yaxis.get_major_formatter()
+        formatter.format_ticks(ax.yaxis.get_majorticklocs())  # what the draw computes first
+        if not formatter.get_offset():
+            ax._autotitlepos = False
 
 
 def save_figure(fig, path: Path) -> Path:
@@ -803,6 +827,12 @@ def write_plots(out_dir: Path, summary: dict, trajectories: dict[str, Trajectory
     demand (``impctl plot DIR --trials``). overview: False writes only those per-trial figures.
     """
     makers = list(figure_makers(summary, trajectories, trials, overview))  # checks the inputs before any file
+    return write_figures(out_dir, makers, progress)
+
+
+def write_figures(out_dir: Path, makers, progress=None) -> list[Path]:
+    """Build, write and drop the figures of ``makers`` ((file name, maker) pairs of
+    :func:`figure_makers`) one at a time in this process; returns the paths written."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     written = []
