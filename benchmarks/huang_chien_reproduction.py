@@ -38,24 +38,13 @@ from scipy.linalg import expm
 
 from impctl.build import build
 from impctl.controllers.cartesian import CartesianImpedance
+from impctl.controllers.huang_chien import fat_only_parameters
 from impctl.resources import bundled_scenarios
 from impctl.schema import Scenario
 from impctl.schema.errors import validate_document
 
 PERIOD_S = 2.0
-FAT_ONLY = (
-    "period_s",
-    "n_harmonics",
-    "gamma_d",
-    "gamma_c",
-    "gamma_g",
-    "gamma_h",
-    "gamma_f",
-    "sigma",
-    "lyapunov_q",
-    "adaptation_scale",
-    "cancellation_gain",
-)
+FAT_ONLY = fat_only_parameters()
 
 
 def raw_scenario(name: str) -> dict:

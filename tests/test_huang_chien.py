@@ -12,23 +12,12 @@ import pytest
 from scipy.linalg import expm
 
 from impctl.approximators.fourier import FourierBasis
+from impctl.controllers.huang_chien import fat_only_parameters
 from impctl.exceptions import ImpctlError, ScenarioError
 from impctl.scenario import build, load_scenario
 
 FREE = "huang_chien_free"
-FAT_ONLY = [
-    "period_s",
-    "n_harmonics",
-    "gamma_d",
-    "gamma_c",
-    "gamma_g",
-    "gamma_h",
-    "gamma_f",
-    "sigma",
-    "lyapunov_q",
-    "adaptation_scale",
-    "cancellation_gain",
-]
+FAT_ONLY = fat_only_parameters()
 
 
 def _run(name, overrides, duration):

@@ -590,3 +590,14 @@ class HuangChienFAT(_HuangChienBase):
 
     def trial_parameters(self) -> dict:
         return {"weight_norms": [float(np.linalg.norm(W)) for W in (self.W_D, self.W_C, self.W_g, self.W_h, self.W_f)]}
+
+
+def fat_only_parameters() -> tuple[str, ...]:
+    """The parameter names :class:`HuangChienFAT` accepts and :class:`HuangChienKnownModel` does not
+    (the adaptation's own: Fourier basis, gains, σ, Q_m, weight limit), in the FAT constructor's
+    order, read from the two constructors' signatures. Turning a FAT scenario into its known-model
+    baseline drops exactly these."""
+    import inspect
+
+    known = set(inspect.signature(HuangChienKnownModel.__init__).parameters)
+    return tuple(n for n in inspect.signature(HuangChienFAT.__init__).parameters if n not in known)
