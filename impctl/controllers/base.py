@@ -110,7 +110,12 @@ class Controller(ABC):
 
     @abstractmethod
     def step(self, t: float, q: np.ndarray, v: np.ndarray, setpoint, wrench: np.ndarray) -> Command:
-        """Torques for measured (q rad, v rad/s), setpoint (position, velocity, acceleration), wrench."""
+        """Torques for measured (q rad, v rad/s), setpoint (position, velocity, acceleration), wrench.
+
+        The arrays are the caller's, lent for this call: read them, never write into them, and copy
+        one to keep it past the call (``Simulator.run`` passes the sensors' own buffers without
+        copying them, and the F/T sensor's buffer is rewritten in place at the next sample).
+        """
 
     def observe_actuators(self, measurement: ActuatorMeasurement) -> None:
         """Motor-side measurements (flexible-joint plants only), passed before each :meth:`step`.

@@ -171,7 +171,7 @@ class CartesianImpedance(Controller):
         self._info: dict[str, Any] = {}
         # the per-step constants of step() in one tuple (G is updated in place by _apply_gains)
         self._hot = (self.model, self.data, self.fid, self._zero_nv, self._z, self._z_views, self.R_dT, self._G,
-                     self._lam2_eye, self._full, self.force_feedback, self._info)
+                     self._lam2_eye, self._full, self.force_feedback, self._info, self.redundant)
 
     def _apply_gains(self, K: np.ndarray, D: np.ndarray) -> None:
         """Install stiffness K and damping D ((m, m)) in the law of eq. (32)."""
@@ -228,7 +228,7 @@ class CartesianImpedance(Controller):
 
     def step(self, t, q, v, setpoint, wrench):
         # the per-step constants in one tuple, bound at construction: one attribute load
-        model, data, fid, zero_nv, z, zv, R_dT, G, lam2_eye, full, force_feedback, info = self._hot
+        model, data, fid, zero_nv, z, zv, R_dT, G, lam2_eye, full, force_feedback, info, redundant = self._hot
         pd, vd, ad = setpoint
         # One forward pass with q̈ = 0 gives the placement, and the frame's classical
         # acceleration is then exactly J̇ q̇ (no finite differences, no extra pass).
@@ -257,11 +257,21 @@ class CartesianImpedance(Controller):
         JsT = Js.T
         A = Js.dot(JsT)
         A += lam2_eye
-        _, y, fail = _dposv(A, xs)
+        if redundant:
+            _, y, fail = _dposv(A, xs)
+        else:
+            # A is symmetric (J Jᵀ is, bit for bit), so its transpose is the Fortran-ordered matrix LAPACK
+            # reads; positional flags let dposv factor A and solve in place: the same arithmetic as the
+            # keyword call without its copies (≈ 0.5 µs of the step)
+            _, y, fail = _dposv(A.T, xs, 0, 1, 1)
+            if fail:  # A and xs were overwritten: the same values again for the least squares below
+                A = Js.dot(JsT) + lam2_eye
+                xs = G.dot(z) - jdot_v
+                xs = xs if full else xs[self.rows]
         if fail:  # J Jᵀ singular (only possible with λ = 0): least squares instead of Cholesky
             y = np.linalg.lstsq(A, xs, rcond=None)[0]
         gamma = JsT.dot(y)
-        if self.redundant:
+        if redundant:
             # null-space posture (I − J⁺J) γ_null
             g_null = self.kn * (self.posture - q) - self.dn * v
             gamma += g_null - JsT.dot(_dposv(A, Js.dot(g_null))[1])

@@ -50,6 +50,7 @@ class ContactModel(ABC):
         return _EMPTY
 
 
+_array = np.array
 _EMPTY = np.zeros(0)
 _ZERO3 = np.zeros(3)
 _ZERO3.flags.writeable = False
@@ -83,6 +84,7 @@ class _StaticPlane(ContactModel):
         self.damping = float(damping)
         self.point = np.asarray(point_m, dtype=float).reshape(3)
         self.normal = _unit(normal)
+        self._normal_xyz = tuple(self.normal.tolist())
         self._offset = float(self.point @ self.normal)
 
     def reset(self, stiffness_scale: float = 1.0) -> None:
@@ -118,6 +120,20 @@ class SpringDamperPlane(_StaticPlane):
 
     def _normal_force(self, penetration: float, rate: float) -> float:
         return self.stiffness * penetration + self.damping * rate
+
+    def force(self, position_m, velocity_mps):
+        # _StaticPlane.force with the Kelvin–Voigt law written in (one call fewer per physics step): the
+        # same arithmetic
+        n = self.normal
+        penetration = self._offset - float(n.dot(position_m))
+        if penetration <= 0.0:
+            return _ZERO3
+        fn = self.stiffness * penetration + self.damping * -float(n.dot(velocity_mps))
+        if fn <= 0.0:
+            return _ZERO3
+        # f_n n from Python floats: the same three products as n * fn, without numpy's scalar conversion
+        nx, ny, nz = self._normal_xyz
+        return _array((nx * fn, ny * fn, nz * fn))
 
 
 class HuntCrossleyPlane(_StaticPlane):

@@ -104,12 +104,19 @@ class Plant:
         for _ in range(self.model.njoints):
             self._fext.append(pin.Force.Zero())
         self._local_force = pin.Force.Zero()
+        # euler_step's per-step constants in one tuple (one attribute load), None when friction, damping or
+        # implicit integration take the general path; the last two are the step h (s) and h in every
+        # joint's slot (a * h_vec is a * h bit for bit, without numpy's per-call scalar conversion)
+        self._hot: tuple | None = None
         # implicit friction / damping: a private copy of the model whose armature carries h·D
         self._implicit = friction_integration == "implicit" and (friction is not None or self._has_damping)
         if self._implicit:
             self._model_implicit = pin.Model(self.model)
             self._data_implicit = self._model_implicit.createData()
             self._armature = np.array(self.model.armature, dtype=float)
+        elif self._plain:
+            self._hot = (self.model, self.data, self.frame_id, self._local_force, self._fext, self._joint_id,
+                         self._frame_in_joint, np.nan, np.full(self.nv, np.nan))
 
     @property
     def has_dissipation(self) -> bool:
@@ -128,23 +135,25 @@ class Plant:
         """One whole semi-implicit Euler step of ``h`` s: q̇⁺ = :meth:`velocity_update`, q⁺ = q ⊕ q̇⁺ h,
         then the contact frame's state at (q⁺, q̇⁺). Returns (q⁺, q̇⁺, position m, linear velocity
         m/s, rotation), the same values as those three calls made one after the other."""
-        if self._implicit or not self._plain:
+        hot = self._hot
+        if hot is None:
             v = self.velocity_update(q, v, tau, h, force_world, rotation)
             q = _integrate(self.model, q, v * h)
             pos, vel, rot = self.contact_point_state(q, v)
             return q, v, pos, vel, rot
         # no friction, no damping: the articulated-body pass alone, everything in one frame (the
         # hot path of the quickstart)
-        model, data, fid = self.model, self.data, self.frame_id
+        model, data, fid, local, fext, joint_id, frame_in_joint, h_last, h_vec = hot
+        if h != h_last:
+            h_vec = np.full(self.nv, h)
+            self._hot = (*hot[:7], h, h_vec)
         if force_world is None:
-            v = v + _aba(model, data, q, v, tau) * h
+            v = v + _aba(model, data, q, v, tau) * h_vec
         else:
-            local = self._local_force
             local.linear = rotation.T.dot(force_world)
-            fext = self._fext
-            fext[self._joint_id] = self._frame_in_joint.act(local)
-            v = v + _aba(model, data, q, v, tau, fext) * h
-        q = _integrate(model, q, v * h)
+            fext[joint_id] = frame_in_joint.act(local)
+            v = v + _aba(model, data, q, v, tau, fext) * h_vec
+        q = _integrate(model, q, v * h_vec)
         _forward_kinematics(model, data, q, v)
         oMf = _update_frame_placement(model, data, fid)
         return q, v, oMf.translation, _frame_velocity(model, data, fid, _LWA).linear, oMf.rotation

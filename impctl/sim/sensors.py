@@ -18,6 +18,8 @@ class LowPass:
         if cutoff_hz is not None and not cutoff_hz > 0:
             raise ImpctlError(f"low-pass cutoff must be > 0 Hz or null, got {cutoff_hz}")
         self.alpha = 1.0 if cutoff_hz is None else 1.0 - float(np.exp(-2.0 * np.pi * cutoff_hz * dt_s))
+        # α in every slot: alpha_vec * x is alpha * x bit for bit, without numpy's per-call scalar conversion
+        self.alpha_vec = np.full(size, self.alpha)
         self.y = np.zeros(size)
         self._primed = False
 
@@ -32,7 +34,7 @@ class LowPass:
             self.y[:] = u
             self._primed = True
         else:
-            self.y += self.alpha * (u - self.y)
+            self.y += self.alpha_vec * (u - self.y)
         return self.y
 
 
@@ -178,5 +180,5 @@ class ForceTorqueSensor:
         if f.alpha >= 1.0 or not f._primed:
             return f(wrench)
         y = f.y  # LowPass.__call__ inlined (the hot loop): the same arithmetic
-        y += f.alpha * (wrench - y)
+        y += f.alpha_vec * (wrench - y)
         return y

@@ -215,6 +215,7 @@ class Simulator:
         self._zero6 = np.zeros(6)
         self._sense_delay = self._sense_line.delay
         self._command_shape = (nv,)
+        self._apply_bound = (plant.saturate, self._command_shape, self._bound2, self._flexible)
         self._pos, self._vel, self._rot = plant.contact_point_state(q, v)
         if not self._free:
             self._force_true[:] = env.force(self._pos, self._vel)
@@ -250,16 +251,18 @@ class Simulator:
         """The torque ``command`` (checked, limited) over one control period; False once diverged
         (status and message set, ``SimulationDiverged`` raised under ``divergence="raise"``)."""
         tau_cmd = np.asarray(command, dtype=float)
-        plant = self.plant
-        if tau_cmd.shape != self._command_shape:
+        # the per-trial constants bound in reset(): one attribute load (the hot loop)
+        saturate, shape, bound2, flexible = self._apply_bound
+        if tau_cmd.shape != shape:
+            plant = self.plant
             voltage = getattr(plant, "input_kind", "torque") == "voltage"
             what = "motor voltages (V)" if voltage else "joint torques (N·m)"
             raise ImpctlError(f"step: expected {plant.nv} {what}, got shape {tau_cmd.shape}")
-        self._tau = tau = plant.saturate(tau_cmd)
+        self._tau = tau = saturate(tau_cmd)
         self._advance(tau)
         self._k += 1
         v = self._v
-        if v.dot(v) < self._bound2 and not (self._flexible and not cast(FlexibleJointPlant, plant).state_is_finite()):
+        if v.dot(v) < bound2 and not (flexible and not cast(FlexibleJointPlant, self.plant).state_is_finite()):
             return True
         self._diverge()
         return False
@@ -461,7 +464,10 @@ class Simulator:
         exploding state, keeping the samples before the failing step.
 
         A loop over :meth:`reset` and :meth:`step`: the controller sees each
-        :class:`Observation` (measured joints and wrench) and the reference's setpoint.
+        :class:`Observation` (measured joints and wrench) and the reference's setpoint. Unlike the
+        step API's observations, the arrays handed to ``controller.step`` are the sensors' own, not
+        copies: a controller reads them during the call and copies what it keeps (see
+        :meth:`Controller.step <impctl.controllers.base.Controller.step>`).
         """
         plant, env = self.plant, self.environment
         nq, nv = plant.nq, plant.nv
@@ -485,6 +491,7 @@ class Simulator:
         constant_info = {key: np.array(value, dtype=float) for key, value in controller.constant_info().items()}
 
         log_t = np.arange(n_steps) * self.control_dt
+        times = log_t.tolist()  # the same values as Python floats (cheaper to index than the array)
         # the reference is sampled for the whole trial at once (it is a function of time only)
         log_pd, log_vd, log_ad = (np.ascontiguousarray(x) for x in reference.sample_many(log_t))
         log_q = np.empty((n_steps, nq))
@@ -509,6 +516,15 @@ class Simulator:
         log_wrench = not (self._free and self._wrench_exact)
         ctrl_step = controller.step
         apply, measure = self._apply, self._measure
+        # the readings run() hands the controller are the sensors' own arrays, without the copies the step
+        # API makes (Controller.step: read-only, valid for that call; a controller that keeps one copies
+        # it): the joint state is a new array every step, the wrench the F/T filter's (or the true wrench's)
+        # buffer, rewritten in place by the next sample
+        direct = not flexible and not self._sense_delay
+        joint_measure = None if joints_exact else self.joint_sensor.measure
+        wrench_measure = None if self._wrench_exact else self.force_sensor.measure
+        wrench_true = self._wrench_true
+        wrench_exact = self._zero6 if self._free else wrench_true
 
         # the compiled kernel when it covers this trial (impctl.sim.kernel), else the loop below
         plan = None if (should_stop is not None and should_stop()) else kernel.plan(self, controller)
@@ -548,7 +564,7 @@ class Simulator:
                         info_logs[key] = np.zeros((n_steps, *np.shape(value)))
                     info_logs[key][k] = value
             try:
-                tau_cmd, info = ctrl_step(log_t[k], qm, vm, (log_pd[k], log_vd[k], log_ad[k]), wm)
+                tau_cmd, info = ctrl_step(times[k], qm, vm, (log_pd[k], log_vd[k], log_ad[k]), wm)
             except SimulationDiverged as exc:
                 # the controller's own state diverged (e.g. a learning network): end the trial and
                 # keep the samples before this step (their info rows are complete)
@@ -586,7 +602,11 @@ class Simulator:
                 log_ta[k] = self._tau_applied
             if not ok:
                 break
-            qm, vm, wm, _, actuators = measure()
+            if direct:
+                qm, vm = (self._q, self._v) if joint_measure is None else joint_measure(self._q, self._v)
+                wm = wrench_exact if wrench_measure is None else wrench_measure(wrench_true)
+            else:
+                qm, vm, wm, _, actuators = measure()
         if plan is None:
             n = k + 1
         return Trajectory(
