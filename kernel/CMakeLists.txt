@@ -17,9 +17,19 @@ if(NOT rc EQUAL 0 OR NOT EXISTS "${CMEEL_PREFIX}/include/pinocchio")
 endif()
 message(STATUS "pin wheel prefix: ${CMEEL_PREFIX}")
 
-nanobind_add_module(_impctl_kernel NB_STATIC NOMINSIZE src/kernel.cpp)
+# numpy's C headers (numpy_math.cpp reads the float64 loops of np.tanh / np.exp from the ufuncs)
+execute_process(COMMAND "${Python_EXECUTABLE}" -c "import numpy; print(numpy.get_include())"
+                OUTPUT_VARIABLE NUMPY_INCLUDE OUTPUT_STRIP_TRAILING_WHITESPACE RESULT_VARIABLE rc)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "numpy's headers not found")
+endif()
+
+# every unit of src/ (headers + translation units that compile in parallel, each with only the heavy
+# includes it needs: pinocchio/multibody.hpp, boost.python, nanobind)
+file(GLOB KERNEL_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp")
+nanobind_add_module(_impctl_kernel NB_STATIC NOMINSIZE ${KERNEL_SOURCES})
 target_include_directories(_impctl_kernel SYSTEM PRIVATE "${CMEEL_PREFIX}/include" "${CMEEL_PREFIX}/include/eigen3"
-                           "${Python_INCLUDE_DIRS}")
+                           "${Python_INCLUDE_DIRS}" "${NUMPY_INCLUDE}")
 target_compile_definitions(_impctl_kernel PRIVATE PINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION BOOST_MPL_LIMIT_LIST_SIZE=30
                            BOOST_MPL_LIMIT_VECTOR_SIZE=30 BOOST_MPL_CFG_NO_PREPROCESSED_HEADERS)
 target_link_directories(_impctl_kernel PRIVATE "${CMEEL_PREFIX}/lib")

@@ -115,14 +115,14 @@ def run_trial(p: dict, sim, q0: np.ndarray, v0: np.ndarray, n_steps: int, pd, vd
         float(env._offset) if plane else 0.0, float(env.stiffness) if plane else 0.0,
         float(env.damping) if plane else 0.0,
     )
+    none = k.Friction(0, 0.0, *([np.zeros(0)] * 4), False)
     cctrl = k.CartesianImpedance(
         form["model"], int(form["frame_id"]), np.ascontiguousarray(form["G"], dtype=float),
         np.ascontiguousarray(form["R_dT"], dtype=float), float(form["lam2"]), bool(form["force_feedback"]),
+        np.arange(6, dtype=float), np.zeros(0), 0.0, 0.0, none,
     )
     noise = p["noise"]
     noise = np.zeros(0) if noise is None else np.ascontiguousarray(noise[:n_steps], dtype=float)
-    if noise.size and noise.shape[0] < n_steps:
-        raise ValueError("the F/T sensor drew fewer noise samples than the trial has steps")
     filter_y = np.zeros(6)
     done, status = k.run_trial(
         cplant, cctrl, np.ascontiguousarray(q0, dtype=float), np.ascontiguousarray(v0, dtype=float), int(n_steps),
