@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 KERNEL_STAMP := $(VENV)/.kernel
-KERNEL_SOURCES := kernel/pyproject.toml kernel/CMakeLists.txt kernel/src/kernel.cpp
+KERNEL_SOURCES := kernel/pyproject.toml kernel/CMakeLists.txt kernel/src/kernel.cpp kernel/src/kernel.hpp kernel/src/stepper.cpp kernel/src/stepper.hpp
 
 .PHONY: demo test lint bench clean browser gallery
 

@@ -1,13 +1,21 @@
-"""Throughput of the Gymnasium environment (``impctl.envs.ImpedanceEnv``) on the quickstart.
+"""Throughput of the Gymnasium environment (``impctl.envs.ImpedanceEnv``) and the step API on the quickstart.
 
-Prints, in one process (interleaved rounds, median and minimum), µs per control step and steps/s:
-- ``Simulator.run()`` of the scenario (the baseline: controller + plant + logging);
-- the environment holding the scenario's impedance (``default_action()``): one ``env.step`` per
-  control step (action checks, controller, plant, true-state reward, observation vector);
-- the environment with a new impedance every step (``set_impedance`` each step, the cost an agent
-  that changes its action pays);
-- the environment with ``record=True`` (what ``episode_metrics`` needs);
-and each one's ratio to ``run()``. On a shared machine the minimum is the steadier figure.
+Prints, in one process (interleaved rounds, median and minimum), µs per control step and steps/s, each
+case on the compiled kernel (``IMPCTL_KERNEL=1``: the env's compiled step, or the compiled plant under the
+step API) and on the Python path (``IMPCTL_KERNEL=0``), with their ratio:
+
+- ``Simulator.run()`` of the scenario (controller + plant + logging; the kernel runs the whole trial);
+- ``env.step``, holding the scenario's impedance (``default_action()``): action checks, controller,
+  plant, sensor, observation vector, reward and info dict;
+- ``env.step`` with a new impedance every step (the cost an agent that changes its action pays);
+- the same through ``gym.make`` (Gymnasium's OrderEnforcing / PassiveEnvChecker wrappers);
+- ``env.step`` with ``record=True`` (always the Python controller; on the compiled plant with the kernel);
+- the step API with a Python controller (``ctrl.step`` + ``Simulator.step``): compiled against Python plant;
+- the step API with a constant torque (``Simulator.step`` alone): the plant's share;
+- the compiled env step alone (``env._fast(action, out)``, no ``env.step`` around it): the floor the
+  Python side of ``env.step`` adds to.
+On a shared machine the minimum is the steadier figure. Target (issue #17): >= 100k env steps/s
+(<= 10 µs per ``env.step``) with the kernel controller.
 
 Run: ``.venv/bin/python benchmarks/bench_env.py [--repeats N] [--duration S]``.
 """
@@ -15,14 +23,24 @@ Run: ``.venv/bin/python benchmarks/bench_env.py [--repeats N] [--duration S]``.
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import time
 
+import gymnasium as gym
 import numpy as np
 
+import impctl.envs  # noqa: F401  (registers impctl/Impedance-v0)
 from impctl.build import build
 from impctl.envs import ImpedanceEnv
 from impctl.loading import load_scenario
+from impctl.sim import kernel
+
+QUIET = ["outputs.plots=false", "outputs.viewer=false"]
+
+
+def _kernel(on: bool) -> None:
+    os.environ[kernel.ENV_VAR] = "1" if on else "0"
 
 
 def time_run(exp, duration: float, seed: int) -> float:
@@ -33,8 +51,11 @@ def time_run(exp, duration: float, seed: int) -> float:
     return (time.perf_counter() - t0) / len(traj)
 
 
-def time_env(env: ImpedanceEnv, actions, seed: int) -> float:
+def time_env(env, actions, seed: int, fast: bool | None) -> float:
     env.reset(seed=seed)
+    inner = env.unwrapped
+    if fast is not None:
+        assert (inner._fast is not None) == fast, "the env did not take the expected path"
     n = 0
     done = False
     step = env.step
@@ -47,43 +68,96 @@ def time_env(env: ImpedanceEnv, actions, seed: int) -> float:
     return (time.perf_counter() - t0) / n
 
 
+def time_fast_alone(env, actions, seed: int) -> float:
+    env.reset(seed=seed)
+    fast = env._fast
+    assert fast is not None
+    n_obs = env._n_obs
+    n = env.horizon - 1  # the last step needs the sensor's next noise block (env.step handles it)
+    t0 = time.perf_counter()
+    for k in range(n):
+        out = np.empty(n_obs)
+        code = fast(actions[k % len(actions)], out)[0]
+    assert code in (0, 1)
+    return (time.perf_counter() - t0) / n
+
+
+def time_step_api(exp, n: int, seed: int, controller: bool) -> float:
+    sim, ctrl = exp.simulator, exp.controller
+    t = np.arange(n) * sim.control_dt
+    pd, vd, ad = exp.reference.sample_many(t)
+    obs = sim.reset(exp.q0, exp.v0, seed=seed, horizon_steps=n)
+    ctrl.reset()
+    step, cstep = sim.step, ctrl.step
+    tau0 = np.asarray(cstep(0.0, obs.q, obs.v, (pd[0], vd[0], ad[0]), obs.wrench)[0], dtype=float)
+    t0 = time.perf_counter()
+    if controller:
+        for k in range(n):
+            obs = step(cstep(t[k], obs.q, obs.v, (pd[k], vd[k], ad[k]), obs.wrench)[0])
+    else:
+        for _ in range(n):
+            obs = step(tau0)
+    assert obs.status == "ok"
+    return (time.perf_counter() - t0) / n
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--duration", type=float, default=3.0, help="episode length (s)")
     args = parser.parse_args()
-    scenario = load_scenario("quickstart", [f"simulation.duration_s={args.duration}"])
+    if not kernel.available():
+        print("note: the compiled kernel is not installed (make builds it): only the Python path is measured")
+    overrides = [f"simulation.duration_s={args.duration}", *QUIET]
+    scenario = load_scenario("quickstart", overrides)
+    seed = scenario.seed
     exp = build(scenario)
     env = ImpedanceEnv(scenario)
     env_rec = ImpedanceEnv(scenario, record=True)
+    wrapped = gym.make("impctl/Impedance-v0", scenario="quickstart", overrides=overrides)
     fixed = [env.default_action()]
-    # alternate two impedances: set_impedance runs at every step
+    # alternate two impedances: the gains are recomputed at every step
     other = env.default_action()
     m = len(env.impedance_axes)
     other[m:2 * m] *= 1.01
     varying = [fixed[0], other]
-    cases = {
-        "Simulator.run()": lambda: time_run(exp, args.duration, scenario.seed),
-        "env, fixed impedance": lambda: time_env(env, fixed, scenario.seed),
-        "env, impedance changed every step": lambda: time_env(env, varying, scenario.seed),
-        "env, fixed impedance, record=True": lambda: time_env(env_rec, fixed, scenario.seed),
-    }
-    times: dict[str, list[float]] = {name: [] for name in cases}
     n_steps = env.horizon
-    print(f"quickstart (UR10, Cartesian impedance, wall contact), {n_steps} control steps per episode, "
-          f"{args.repeats} interleaved rounds", flush=True)
+    have = kernel.available()
+    cases = {
+        "Simulator.run()": lambda on: time_run(exp, args.duration, seed),
+        "env.step, fixed impedance": lambda on: time_env(env, fixed, seed, on),
+        "env.step, impedance changed every step": lambda on: time_env(env, varying, seed, on),
+        "gym.make env.step, changed every step": lambda on: time_env(wrapped, varying, seed, on),
+        "env.step, record=True (Python controller)": lambda on: time_env(env_rec, fixed, seed, False),
+        "step API, Python controller": lambda on: time_step_api(exp, n_steps, seed, True),
+        "step API, constant torque (plant only)": lambda on: time_step_api(exp, n_steps, seed, False),
+    }
+    times: dict[tuple[str, bool], list[float]] = {}
+    print(f"quickstart (UR10, Cartesian impedance, wall contact, semi-implicit Euler, F/T noise + low-pass), "
+          f"{n_steps} control steps per episode, {args.repeats} interleaved rounds", flush=True)
     for r in range(args.repeats):
         for name, fn in cases.items():
-            times[name].append(fn())
+            for on in ((True, False) if have else (False,)):
+                _kernel(on)
+                times.setdefault((name, on), []).append(fn(on))
+        if have:
+            _kernel(True)
+            times.setdefault(("compiled env step alone (no env.step)", True), []).append(
+                time_fast_alone(env, varying, seed))
         print(f"  round {r + 1}/{args.repeats} done", flush=True)
-    base_med = statistics.median(times["Simulator.run()"])
-    base_min = min(times["Simulator.run()"])
-    print(f"{'case':38s} {'median µs/step':>15s} {'min µs/step':>12s} {'steps/s (min)':>14s} "
-          f"{'ratio to run() (median / min)':>30s}")
-    for name, ts in times.items():
+    _kernel(True)
+    print(f"{'case':44s} {'path':7s} {'median µs':>10s} {'min µs':>8s} {'steps/s (min)':>14s} "
+          f"{'Python / kernel (min)':>22s}")
+    for (name, on), ts in times.items():
         med, low = statistics.median(ts), min(ts)
-        print(f"{name:38s} {med * 1e6:15.1f} {low * 1e6:12.1f} {1.0 / low:14.0f} "
-              f"{med / base_med:15.2f} / {low / base_min:.2f}")
+        py = times.get((name, False))
+        ratio = f"{min(py) / low:22.2f}" if on and py else ""
+        print(f"{name:44s} {'kernel' if on else 'Python':7s} {med * 1e6:10.2f} {low * 1e6:8.2f} {1.0 / low:14.0f} "
+              f"{ratio}")
+    if have:
+        best = min(times[("env.step, impedance changed every step", True)])
+        print(f"target >= 100k env steps/s with the kernel controller: {1.0 / best:.0f} steps/s "
+              f"({'met' if best <= 1e-5 else 'not met'})")
 
 
 if __name__ == "__main__":

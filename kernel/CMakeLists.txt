@@ -17,7 +17,7 @@ if(NOT rc EQUAL 0 OR NOT EXISTS "${CMEEL_PREFIX}/include/pinocchio")
 endif()
 message(STATUS "pin wheel prefix: ${CMEEL_PREFIX}")
 
-nanobind_add_module(_impctl_kernel NB_STATIC NOMINSIZE src/kernel.cpp)
+nanobind_add_module(_impctl_kernel NB_STATIC NOMINSIZE src/kernel.cpp src/stepper.cpp)
 target_include_directories(_impctl_kernel SYSTEM PRIVATE "${CMEEL_PREFIX}/include" "${CMEEL_PREFIX}/include/eigen3"
                            "${Python_INCLUDE_DIRS}")
 target_compile_definitions(_impctl_kernel PRIVATE PINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION BOOST_MPL_LIMIT_LIST_SIZE=30

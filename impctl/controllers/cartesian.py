@@ -281,7 +281,9 @@ class CartesianImpedance(Controller):
         if self.friction is not None:
             return None
         return {"kind": "cartesian_impedance", "model": self.model, "frame_id": self.fid, "G": self._G.copy(),
-                "R_dT": self.R_dT, "lam2": self.lam2, "force_feedback": self.force_feedback}
+                "R_dT": self.R_dT, "lam2": self.lam2, "force_feedback": self.force_feedback,
+                # M's diagonal when M is diagonal (set_impedance's closed form, the compiled stepper's), else None
+                "inertia_diag": None if self._m_diag is None else self._m_diag.copy()}
 
     def constant_info(self) -> dict:
         return {"stiffness": self._K_xyz, "damping": self._D_xyz}

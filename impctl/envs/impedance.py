@@ -47,6 +47,12 @@ step is ``gym_env.divergence_reward``; the controller failing numerically counts
 ``default_rng([s, 1])``). The first ``reset()`` without a seed uses the scenario's seed; later
 ones draw the episode seed from the environment's ``np_random``.
 
+**Speed**: when the compiled kernel is installed and covers the scenario (:func:`impctl.sim.kernel.env_stepper`:
+the compiled plant, exact joint sensors, no sensing delay, the built-in Cartesian impedance controller over
+all six axes with a diagonal target inertia, ``record=False``), :meth:`ImpedanceEnv.step` is one call into
+it (about 5 µs per step on the quickstart) with the same observations, rewards, info and random stream as
+the Python path (tests/test_kernel_stepper.py); anything else, and ``IMPCTL_KERNEL=0``, runs the step API.
+
 A scenario's ``learner`` is not used: the agent takes its place. The controller must have a
 variable impedance (:class:`~impctl.controllers.base.VariableImpedance`: ``cartesian_impedance``,
 ``joint_impedance``, the Roveda impedance controllers).
@@ -72,6 +78,7 @@ from ..exceptions import ImpctlError, InvalidGains, ScenarioError, SimulationDiv
 from ..experiment import trial_metrics
 from ..loading import load_scenario
 from ..schema import Scenario
+from ..sim import kernel
 from ..trajectory import Trajectory
 
 _HUGE = 1e300
@@ -278,6 +285,29 @@ class ImpedanceEnv(gym.Env):
         self._offset = np.zeros(3 if self.space == "cartesian" else robot.nq)
         self._last_obs: Any = None
 
+        # --- the compiled fast path (impctl.sim.kernel.env_stepper, issue #17): the whole step in C++
+        # when the kernel covers the plant and the controller has a compiled form (decided at each reset);
+        # not with record=True (which keeps the true state of every step)
+        self._fast: Any = None
+        self._dt = self._sim.control_dt
+        self._fast_spec: dict | None = None
+        if not self.record and self.space == "cartesian" and m == 6:
+            nk = 2 * m if self.variable_damping else m
+            if np.all(self._low[:nk] >= 0.0):  # set_impedance refuses negative gains: the Python path says so
+                s = self._slices
+                self._fast_spec = {
+                    "pd": self._pd, "vd": self._vd, "ad": self._ad, "kin_model": robot.model,
+                    "kin_frame": self._tool_id, "low": self._low, "high": self._high, "k0": self._k0,
+                    "xi0": self._xi0, "variable_damping": self.variable_damping, "refuse": self._refuse,
+                    "offset_coords": self._offset_coords if n_off else np.zeros(0),
+                    "obs_layout": [n_obs, s["q"].start, s["v"].start, s["wrench"].start, s["position_error"].start,
+                                   s["damping_ratio"].start, s["stiffness"].start,
+                                   s["setpoint_offset"].start if n_off else 0],
+                    "reward_force": self.reward_kind == "force", "has_force": self._has_force,
+                    "scale": self.reward_scale, "axis": self._force_axis, "target": self._force_target,
+                    "divergence_reward": self._divergence_reward, "horizon": self.horizon,
+                }
+
     # --- helpers ---------------------------------------------------------------------------------
     def _per_axis(self, value, m: int, path: str, default: np.ndarray) -> np.ndarray:
         if value is None:
@@ -369,6 +399,8 @@ class ImpedanceEnv(gym.Env):
         obs = self._sim.reset(self._exp.q0, self._exp.v0, rng=rng, env_stiffness_scale=scale,
                               horizon_steps=self.horizon)
         self._ctrl.reset()
+        spec = self._fast_spec
+        self._fast = None if spec is None else kernel.env_stepper(self._sim, self._ctrl, spec, obs.wrench)
         self._k = 0
         self._episodes += 1
         self._status, self._message = "ok", ""
@@ -381,10 +413,51 @@ class ImpedanceEnv(gym.Env):
 
     def step(self, action):
         """One control period with ``action``; returns (observation, reward, terminated, truncated, info)."""
+        fast = self._fast
+        if fast is not None:
+            # the compiled step (impctl.sim.kernel.env_stepper): action checks, impedance, controller, plant,
+            # sensor, observation and the reward's errors in one call; the rare cases below in Python
+            out = np.empty(self._n_obs)
+            code, reward, err, f, ferr = fast(action if type(action) is np.ndarray else np.asarray(action, dtype=float),
+                                              out)
+            if code == 0 or code == 1:
+                self._k = k = self._k + 1
+                if self._has_force:
+                    info = {"time_s": k * self._dt, "action_clipped": code == 1, "position_error_m": err,
+                            "force_n": f, "force_error_n": ferr}
+                else:
+                    info = {"time_s": k * self._dt, "action_clipped": code == 1, "position_error_m": err}
+                return out, reward, False, k >= self.horizon, info
+            return self._fast_rare(code, action, out)
+        return self._step_python(action)
+
+    def _fast_rare(self, code: int, action, out: np.ndarray):
+        """The compiled step's rare outcomes: a divergence, the sensor's next noise block, a refused action
+        or an ended episode (the Python checks raise the same errors as without the kernel)."""
+        if code == -4:  # the F/T sensor's noise block is used up: the sensor draws the next one, then the step
+            kernel.env_next_noise_block(self._sim)
+            return self.step(action)
+        if code >= 2:  # diverged: the step was taken and measured, the trial ends as Simulator.step ends it
+            self._k += 1
+            self._fast = None
+            self._status, self._message = kernel.env_diverged(self._sim)
+            info = {"time_s": self._k * self._dt, "action_clipped": bool(code & 1), "status": self._status,
+                    "message": self._message}
+            return out, self._divergence_reward, True, False, info
+        self._fast = None if code == -5 else self._fast
+        self._check_episode()
+        self._checked_action(action)
+        raise ImpctlError(f"ImpedanceEnv.step: the compiled step refused an action the checks accept (code {code})")
+
+    def _check_episode(self) -> None:
         if self._k < 0:
             raise ImpctlError("ImpedanceEnv.step: call reset() first")
         if self._k >= self.horizon or self._status != "ok":
             raise ImpctlError("ImpedanceEnv.step: the episode has ended; call reset()")
+
+    def _checked_action(self, action) -> tuple[np.ndarray, bool]:
+        """The action as float64 after the shape, finiteness and bound checks (clipped or refused); and
+        whether it was clipped."""
         a = np.asarray(action, dtype=float)
         shape = self.action_space.shape
         if a.shape != shape:
@@ -404,6 +477,12 @@ class ImpedanceEnv(gym.Env):
                     f"[{low[i]:g}, {high[i]:g}] (gym_env.out_of_bounds: refuse)"
                 )
             a = np.clip(a, low, high)
+        return a, clipped
+
+    def _step_python(self, action):
+        """ImpedanceEnv.step through the simulator's step API and the Python controller."""
+        self._check_episode()
+        a, clipped = self._checked_action(action)
         m = self._m
         if self.variable_damping:
             xi, kk = a[:m], a[m:2 * m]

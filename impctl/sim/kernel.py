@@ -134,3 +134,134 @@ def run_trial(p: dict, sim, q0: np.ndarray, v0: np.ndarray, n_steps: int, pd, vd
     q, v, pos, vel, rot, f = k.plant_state(cplant)
     sim._adopt_kernel_state(q, v, pos, vel, rot.reshape(3, 3), f, logs["tau"][done - 1].copy(), done, filter_y)
     return done, status == 0
+
+
+# --- the stateful stepper: one control period per call (the step API and the Gymnasium environment) ---
+# The module's Stepper (kernel/src/stepper.cpp) advances the compiled plant by one control period,
+# reading and writing the simulator's own state arrays in place. Simulator.reset installs it as the
+# per-period advance when :func:`covers_plant` admits the plant (Python controllers then run on the
+# compiled plant through the unchanged step API and Simulator.run); ImpedanceEnv runs its whole step
+# through it (:func:`env_stepper`) when the scenario's controller has a compiled form.
+
+
+def covers_plant(sim) -> bool:
+    """Whether the compiled plant covers ``sim``'s per-period advance: a rigid :class:`~impctl.sim.plant.Plant`
+    without friction or joint damping, nq = nv, ``semi_implicit_euler`` or ``rk4``, an ideal actuator and
+    :class:`~impctl.sim.contact.FreeSpace` or :class:`~impctl.sim.contact.SpringDamperPlane` (the sensors,
+    sensing delay, limits and divergence bound stay in Python; whether the module is installed is not asked)."""
+    from .contact import FreeSpace, SpringDamperPlane
+    from .plant import Plant
+
+    plant = sim.plant
+    if type(plant) is not Plant or plant.has_dissipation or plant.nq != plant.nv:
+        return False
+    return (sim.integrator in ("semi_implicit_euler", "rk4") and sim.actuator.ideal
+            and type(sim.environment) in (FreeSpace, SpringDamperPlane))
+
+
+def _compiled_plant(sim) -> Any:
+    """The module's Plant for ``sim``'s plant and environment (after the environment's reset: its stiffness
+    scale is in force)."""
+    plant, env = sim.plant, sim.environment
+    plane = type(env).__name__ == "SpringDamperPlane"
+    limits = plant.torque_limit if plant.torque_limit is not None else np.zeros(0)
+    return _module.Plant(
+        plant.model, plant.frame_id, np.ascontiguousarray(limits, dtype=float), 1 if plane else 0,
+        np.ascontiguousarray(env.normal if plane else np.zeros(3), dtype=float),
+        float(env._offset) if plane else 0.0, float(env.stiffness) if plane else 0.0,
+        float(env.damping) if plane else 0.0,
+    )
+
+
+def _bind_state(sim, stepper) -> np.ndarray:
+    """Give ``sim`` state arrays of its own that ``stepper`` writes in place (the current values); returns q."""
+    q, v = np.array(sim._q, dtype=float), np.array(sim._v, dtype=float)
+    pos, vel = np.array(sim._pos, dtype=float), np.array(sim._vel, dtype=float)
+    rot = np.array(sim._rot, dtype=float, order="C")
+    tau = np.zeros(sim.plant.nv)
+    stepper.bind(q, v, pos, vel, rot, sim._force_true, tau)  # the contact force: the simulator's own buffer
+    sim._q, sim._v, sim._pos, sim._vel, sim._rot = q, v, pos, vel, rot
+    sim._stepper_tau = tau
+    return q
+
+
+def plant_stepper(sim):
+    """The per-period advance on the compiled plant for the trial ``sim`` has just started (from
+    ``Simulator._start``), or None (module absent, switched off, or :func:`covers_plant` says no).
+    The simulator's state arrays become the stepper's (``sim._compiled_stepper``)."""
+    sim._compiled_stepper = None
+    if not enabled() or not covers_plant(sim) or _load() is None:
+        return None
+    stepper = _module.Stepper(_compiled_plant(sim), int(sim.substeps), float(sim.physics_dt),
+                              sim.integrator == "rk4", float(sim._bound2))
+    state = [_bind_state(sim, stepper)]
+    step_torque = stepper.step_torque
+
+    def advance(tau: np.ndarray) -> None:
+        if sim._q is not state[0]:  # the state was replaced (a compiled whole trial adopted its end state)
+            state[0] = _bind_state(sim, stepper)
+        step_torque(tau)
+        sim._tau_applied = tau
+
+    sim._compiled_stepper = stepper
+    return advance
+
+
+def env_stepper(sim, controller, spec: dict, wrench0: np.ndarray):
+    """The Gymnasium environment's compiled step for the episode ``sim`` has just started (after
+    ``sim.reset`` and ``controller.reset``), or None: ``step(action, out) → (code, reward, ‖e‖ m, f N,
+    f − f_d N)`` (see kernel/src/stepper.cpp; code 0 ok, bit 1 clipped, bit 2 diverged, −1 a refused
+    action, −4 the F/T sensor needs its next noise block (:func:`env_next_noise_block`), −5 the episode
+    has ended). ``spec`` is the environment's layout (ImpedanceEnv builds it); the compiled controller
+    and its variable gains are kept in it across episodes, as the Python controller keeps its gains."""
+    stepper = getattr(sim, "_compiled_stepper", None)
+    if stepper is None or not covers(sim, controller):
+        return None
+    form = controller.compiled_form()
+    if form.get("inertia_diag") is None:  # set_impedance's closed form needs a diagonal target inertia
+        return None
+    gains = spec.get("_gains")
+    if gains is None or spec.get("_controller") is not controller:
+        cctrl = _module.CartesianImpedance(
+            form["model"], int(form["frame_id"]), np.ascontiguousarray(form["G"], dtype=float),
+            np.ascontiguousarray(form["R_dT"], dtype=float), float(form["lam2"]), bool(form["force_feedback"]),
+        )
+        gains = _module.VariableGains(cctrl, np.ascontiguousarray(form["inertia_diag"], dtype=float),
+                                      np.ascontiguousarray(spec["k0"], dtype=float),
+                                      np.ascontiguousarray(spec["xi0"], dtype=float))
+        spec["_gains"], spec["_controller"] = gains, controller
+    else:
+        gains.hold(spec["k0"], spec["xi0"])  # the scenario's impedance again (as ImpedanceEnv.reset does)
+    stepper.configure_env(
+        gains, spec["kin_model"], int(spec["kin_frame"]), spec["pd"], spec["vd"], spec["ad"], spec["low"],
+        spec["high"], np.ascontiguousarray(spec["xi0"], dtype=float), bool(spec["variable_damping"]),
+        bool(spec["refuse"]), np.asarray(spec["offset_coords"], dtype=float), np.asarray(spec["obs_layout"], dtype=float),
+        bool(spec["reward_force"]), bool(spec["has_force"]), float(spec["scale"]),
+        np.ascontiguousarray(spec["axis"], dtype=float), float(spec["target"]), float(spec["divergence_reward"]),
+        float(sim.control_dt), int(spec["horizon"]), bool(sim._free),
+    )
+    sensor = sim.force_sensor
+    exact = bool(sim._wrench_exact)
+    if not exact and sensor.filter.alpha < 1.0 and not sensor.filter._primed:
+        return None  # the reset's measurement primes the low-pass; anything else is not this path's
+    noise = sensor._noise if (not exact and sensor._noise is not None) else np.zeros((0, 6))
+    stepper.begin_episode(np.ascontiguousarray(wrench0, dtype=float), exact, noise, int(sensor._n_block),
+                          int(sensor._k), sensor.filter.y, float(sensor.filter.alpha), sim, sensor)
+    sim._tau = sim._tau_applied = sim._stepper_tau
+    return stepper.step_controller
+
+
+def env_next_noise_block(sim) -> None:
+    """The F/T sensor's next noise block, drawn by the sensor from its generator as its own measure()
+    would (return code −4 of the environment's compiled step), handed to the stepper."""
+    sensor = sim.force_sensor
+    sensor._draw()
+    sensor._k = 0
+    sim._compiled_stepper.set_noise_block(sensor._noise if sensor._noise is not None else np.zeros((0, 6)), 0)
+
+
+def env_diverged(sim) -> tuple[str, str]:
+    """End the trial after a diverged compiled step as Simulator.step does (raises under
+    ``divergence="raise"``); returns (status, message)."""
+    sim._diverge()
+    return sim._status, sim._message

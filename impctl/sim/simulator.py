@@ -229,6 +229,11 @@ class Simulator:
             self._advance = self._advance_rigid_euler
         else:
             self._advance = self._advance_general
+        # the compiled plant when it covers this one (impctl.sim.kernel.plant_stepper, issue #17): the same
+        # period's advance in C++ on the simulator's own state arrays; sensors, limits and bound stay here
+        compiled = kernel.plant_stepper(self)
+        if compiled is not None:
+            self._advance = compiled
 
     def step(self, command: Any) -> Observation:
         """Apply joint torques (N·m, shape (nv,), or a :class:`Command`) for one control period.
