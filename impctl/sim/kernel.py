@@ -235,7 +235,8 @@ def env_stepper(sim, controller, spec: dict, wrench0: np.ndarray):
     stepper.configure_env(
         gains, spec["kin_model"], int(spec["kin_frame"]), spec["pd"], spec["vd"], spec["ad"], spec["low"],
         spec["high"], np.ascontiguousarray(spec["xi0"], dtype=float), bool(spec["variable_damping"]),
-        bool(spec["refuse"]), np.asarray(spec["offset_coords"], dtype=float), np.asarray(spec["obs_layout"], dtype=float),
+        bool(spec["refuse"]), np.asarray(spec["offset_coords"], dtype=float),
+        np.asarray(spec["obs_layout"], dtype=float),
         bool(spec["reward_force"]), bool(spec["has_force"]), float(spec["scale"]),
         np.ascontiguousarray(spec["axis"], dtype=float), float(spec["target"]), float(spec["divergence_reward"]),
         float(sim.control_dt), int(spec["horizon"]), bool(sim._free),
