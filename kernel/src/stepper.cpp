@@ -1,4 +1,4 @@
-// The stateful compiled stepper (issue #17). It advances the compiled Plant (kernel.hpp) by ONE control
+// The stateful compiled stepper (issue #17). It advances the compiled Plant (plant.hpp) by ONE control
 // period per call, reading and writing the simulator's own state arrays in place (bound once per
 // trial, so nothing is allocated per call):
 //
@@ -15,15 +15,20 @@
 //   impctl/envs/impedance.py (ImpedanceEnv.step, _observation, _errors, _reward) and
 //   impctl/sim/simulator.py (_apply, _measure) line by line. Whatever needs a message or a random draw
 //   (a bad action, a divergence's status, the sensor's next noise block) is returned to Python as a code.
-#include "kernel.hpp"
-#include "stepper.hpp"
-
 #include <algorithm>
+#include <cmath>
 #include <memory>
+#include <stdexcept>
+
+#include "bindings.hpp"
+#include "cartesian.hpp"
+#include "pin_calls.hpp"
+#include "plant.hpp"
+
+using namespace impk;
 
 namespace {
 
-using Vec6 = Eigen::Matrix<double, 6, 1>;
 using RowMat3 = Eigen::Matrix<double, 3, 3, Eigen::RowMajor>;
 using AnyArr = nb::ndarray<const double, nb::device::cpu>;  // any strides (the agent's action)
 
@@ -37,7 +42,8 @@ struct VariableGains {
   Vec6 m_diag, minv_diag, k, xi;
 
   VariableGains(nb::handle ctrl, Arr inertia_diag, Arr k0, Arr xi0)
-      : owner(nb::borrow(ctrl)), c(nb::cast<CartesianImpedance *>(ctrl)) {
+      : owner(nb::borrow(ctrl)), c(dynamic_cast<CartesianImpedance *>(nb::cast<Controller *>(ctrl))) {
+    if (c == nullptr) throw std::invalid_argument("VariableGains: expected the compiled CartesianImpedance");
     m_diag = as_matrix(inertia_diag, 6, 1, "inertia diagonal");
     k = as_matrix(k0, 6, 1, "stiffness");
     xi = as_matrix(xi0, 6, 1, "damping ratio");
@@ -101,24 +107,24 @@ struct Stepper {
       : plant_owner(nb::borrow(plant)), p(nb::cast<Plant *>(plant)), substeps(substeps_), h(h_), bound2(bound2_),
         rk4(rk4_) {
     if (substeps < 1) throw std::invalid_argument("substeps must be >= 1");
-    tau.setZero(p->model->nv);
+    tau.setZero(p->nv);
   }
 
   void bind(Arr q, Arr v, Arr pos, Arr vel, Arr rot, Arr f, Arr tau_out) {
-    as_matrix(q, p->model->nq, 1, "q");
-    as_matrix(v, p->model->nv, 1, "v");
+    as_matrix(q, p->nq, 1, "q");
+    as_matrix(v, p->nv, 1, "v");
     as_matrix(pos, 3, 1, "position");
     as_matrix(vel, 3, 1, "velocity");
     as_matrix(rot, 3, 3, "rotation");
     as_matrix(f, 3, 1, "force");
-    as_matrix(tau_out, p->model->nv, 1, "tau");
+    as_matrix(tau_out, p->nv, 1, "tau");
     bq = q, bv = v, bpos = pos, bvel = vel, brot = rot, bf = f, btau = tau_out;
     bound = true;
   }
 
   void load() {
-    p->q = Eigen::Map<const Vec>(bq.data(), p->model->nq);
-    p->v = Eigen::Map<const Vec>(bv.data(), p->model->nv);
+    p->q = Eigen::Map<const Vec>(bq.data(), p->nq);
+    p->v = Eigen::Map<const Vec>(bv.data(), p->nv);
     p->pos = Eigen::Map<const Vec3>(bpos.data());
     p->vel = Eigen::Map<const Vec3>(bvel.data());
     p->rot = Eigen::Map<const RowMat3>(brot.data());
@@ -126,8 +132,8 @@ struct Stepper {
   }
 
   void store() {
-    Eigen::Map<Vec>(bq.data(), p->model->nq) = p->q;
-    Eigen::Map<Vec>(bv.data(), p->model->nv) = p->v;
+    Eigen::Map<Vec>(bq.data(), p->nq) = p->q;
+    Eigen::Map<Vec>(bv.data(), p->nv) = p->v;
     Eigen::Map<Vec3>(bpos.data()) = p->pos;
     Eigen::Map<Vec3>(bvel.data()) = p->vel;
     Eigen::Map<RowMat3>(brot.data()) = p->rot;
@@ -148,7 +154,7 @@ struct Stepper {
   // one control period with the torque ``t`` (N·m, after the limits)
   void step_torque(Arr t) {
     need_bound();
-    tau = as_matrix(t, p->model->nv, 1, "tau");
+    tau = as_matrix(t, p->nv, 1, "tau");
     load();
     advance();
     store();
@@ -160,7 +166,7 @@ struct Stepper {
                      int horizon_, bool free_space_) {
     g_owner = nb::borrow(gains);
     g = nb::cast<VariableGains *>(gains);
-    if (g->c->model->nv != p->model->nv) throw std::invalid_argument("controller and plant sizes differ");
+    if (g->c->nv != p->nv) throw std::invalid_argument("controller and plant sizes differ");
     kin_owner = nb::borrow(kin);
     kin_model = &model_of(kin);
     kin_data = std::make_unique<pin::Data>(*kin_model);
@@ -262,8 +268,8 @@ struct Stepper {
     }
     load();
     g->c->step(p->q, p->v, pdk, &VD(k, 0), &AD(k, 0), wm, tau, pose_err.data());
-    if (p->has_lim) tau = tau.cwiseMin(p->lim).cwiseMax(-p->lim);
-    Eigen::Map<Vec>(btau.data(), p->model->nv) = tau;
+    p->saturate(tau);
+    Eigen::Map<Vec>(btau.data(), p->nv) = tau;
     advance();
     store();
     k += 1;
@@ -295,10 +301,10 @@ struct Stepper {
     // ImpedanceEnv._observation
     double *o = out.data();
     o[0] = k * dt;
-    for (int i = 0; i < p->model->nq; ++i) o[o_q + i] = p->q[i];
-    for (int i = 0; i < p->model->nv; ++i) o[o_v + i] = p->v[i];
+    for (int i = 0; i < p->nq; ++i) o[o_q + i] = p->q[i];
+    for (int i = 0; i < p->nv; ++i) o[o_v + i] = p->v[i];
     for (int i = 0; i < 6; ++i) o[o_w + i] = wm[i];
-    pin::forwardKinematics(*kin_model, *kin_data, p->q);
+    pin::forwardKinematics(*kin_model, *kin_data, CRef(p->q));  // libpinocchio's instantiation
     const Vec3 tool = pin::updateFramePlacement(*kin_model, *kin_data, kin_fid).translation();
     for (int i = 0; i < 3; ++i) o[o_e + i] = PD(k, i) - tool[i];
     for (int i = 0; i < m; ++i) {
@@ -325,7 +331,7 @@ struct Stepper {
 
 }  // namespace
 
-void bind_stepper(nb::module_ &m) {
+void impk_bind_stepper(nb::module_ &m) {
   nb::class_<VariableGains>(m, "VariableGains")
       .def(nb::init<nb::handle, Arr, Arr, Arr>(), nb::arg("controller"), nb::arg("inertia_diag"), nb::arg("stiffness"),
            nb::arg("damping_ratio"))
