@@ -14,7 +14,8 @@ step API) and on the Python path (``IMPCTL_KERNEL=0``), with their ratio:
 - the step API with a constant torque (``Simulator.step`` alone): the plant's share;
 - the compiled env step alone (``env._fast(action, out)``, no ``env.step`` around it): the floor the
   Python side of ``env.step`` adds to.
-On a shared machine the minimum is the steadier figure. Target (issue #17): >= 100k env steps/s
+Times are CPU time of this process (``time.process_time``: on the shared 2-core machine other
+processes' load does not count, as in bench_closed_loop.py); the minimum is the steadier figure. Target (issue #17): >= 100k env steps/s
 (<= 10 µs per ``env.step``) with the kernel controller.
 
 Run: ``.venv/bin/python benchmarks/bench_env.py [--repeats N] [--duration S]``.
@@ -44,11 +45,11 @@ def _kernel(on: bool) -> None:
 
 
 def time_run(exp, duration: float, seed: int) -> float:
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     traj = exp.simulator.run(exp.controller, exp.reference, exp.q0, exp.v0, duration_s=duration,
                              rng=np.random.default_rng(seed))
     assert traj.status == "ok", traj.message
-    return (time.perf_counter() - t0) / len(traj)
+    return (time.process_time() - t0) / len(traj)
 
 
 def time_env(env, actions, seed: int, fast: bool | None) -> float:
@@ -59,13 +60,13 @@ def time_env(env, actions, seed: int, fast: bool | None) -> float:
     n = 0
     done = False
     step = env.step
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     while not done:
         _, _, terminated, truncated, _ = step(actions[n % len(actions)])
         n += 1
         done = terminated or truncated
     assert not terminated
-    return (time.perf_counter() - t0) / n
+    return (time.process_time() - t0) / n
 
 
 def time_fast_alone(env, actions, seed: int) -> float:
@@ -74,12 +75,12 @@ def time_fast_alone(env, actions, seed: int) -> float:
     assert fast is not None
     n_obs = env._n_obs
     n = env.horizon - 1  # the last step needs the sensor's next noise block (env.step handles it)
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     for k in range(n):
         out = np.empty(n_obs)
         code = fast(actions[k % len(actions)], out)[0]
     assert code in (0, 1)
-    return (time.perf_counter() - t0) / n
+    return (time.process_time() - t0) / n
 
 
 def time_step_api(exp, n: int, seed: int, controller: bool) -> float:
@@ -90,7 +91,7 @@ def time_step_api(exp, n: int, seed: int, controller: bool) -> float:
     ctrl.reset()
     step, cstep = sim.step, ctrl.step
     tau0 = np.asarray(cstep(0.0, obs.q, obs.v, (pd[0], vd[0], ad[0]), obs.wrench)[0], dtype=float)
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     if controller:
         for k in range(n):
             obs = step(cstep(t[k], obs.q, obs.v, (pd[k], vd[k], ad[k]), obs.wrench)[0])
@@ -98,7 +99,7 @@ def time_step_api(exp, n: int, seed: int, controller: bool) -> float:
         for _ in range(n):
             obs = step(tau0)
     assert obs.status == "ok"
-    return (time.perf_counter() - t0) / n
+    return (time.process_time() - t0) / n
 
 
 def main() -> None:
