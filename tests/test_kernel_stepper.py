@@ -13,6 +13,7 @@ Without the kernel these tests skip; ``IMPCTL_KERNEL=0`` (the rest of the suite)
 from __future__ import annotations
 
 import importlib.util
+import warnings
 
 import numpy as np
 import pytest
@@ -213,3 +214,21 @@ def test_env_python_path_when_switched_off(monkeypatch):
     for _ in range(10):
         env_rec.step(env_rec.default_action())
     assert env_rec.episode_metrics()
+
+
+def test_env_fast_path_passes_check_env_and_converts_actions(monkeypatch):
+    from gymnasium.utils.env_checker import check_env
+
+    monkeypatch.setenv(kernel.ENV_VAR, "1")
+    env = ImpedanceEnv("quickstart", ["simulation.duration_s=0.05", *QUIET])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the unbounded observation space's notices (as in test_envs.py)
+        check_env(env, skip_render_check=True)  # its determinism checks: same seed, same steps
+    env.reset(seed=0)
+    assert env._fast is not None
+    a = env.default_action()
+    # other dtypes and strides are converted as np.asarray(action, dtype=float) converts them
+    strided = np.zeros(2 * a.size)
+    strided[::2] = a
+    for action in (a.astype(np.float32), np.round(a).astype(int), strided[::2], list(a)):
+        assert env.step(action)[4]["action_clipped"] is False
