@@ -15,8 +15,8 @@ step API) and on the Python path (``IMPCTL_KERNEL=0``), with their ratio:
 - the compiled env step alone (``env._fast(action, out)``, no ``env.step`` around it): the floor the
   Python side of ``env.step`` adds to.
 Times are CPU time of this process (``time.process_time``: on the shared 2-core machine other
-processes' load does not count, as in bench_closed_loop.py); the minimum is the steadier figure. Target (issue #17): >= 100k env steps/s
-(<= 10 µs per ``env.step``) with the kernel controller.
+processes' load does not count, as in bench_closed_loop.py); the minimum is the steadier figure.
+Target (issue #17): >= 100k env steps/s (<= 10 µs per ``env.step``) with the kernel controller.
 
 Run: ``.venv/bin/python benchmarks/bench_env.py [--repeats N] [--duration S]``.
 """
