@@ -13,6 +13,12 @@ CPU share much less (but it does not show what rendering the figures in worker p
 in wall time). ``worker`` is the peak RSS of the largest plot worker (forked from the run, so its
 RSS counts the pages it shares with the run; 0 when the figures were rendered in the run's process).
 
+A learning run's figures and viewer.html are written by an output worker forked when the run
+starts (``impctl.outputs.OutputWorker``): it imports matplotlib and meshcat, prepares the robot's
+meshes and draws the first trial's figures while the trials run, so on an idle 2-core machine that
+work is off the wall time; a machine whose other core is busy shows less of that (the load average
+is printed).
+
 Targets: outputs ≤ 25 % of the wall time (30 and 100 trials); peak RSS of the 100-trial run
 ≤ 1.3× the 10-trial run (with outputs), for the run's process and for a plot worker. Both runs of
 a pair are interleaved in rounds, so a loaded machine slows them alike; the share is a ratio within
@@ -71,6 +77,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--scenario", type=Path, default=ROOT / "scenarios" / "li_ge_free.yaml",
                         help="learning scenario to run (default scenarios/li_ge_free.yaml)")
     args = parser.parse_args(argv)
+    load_before = os.getloadavg()[0]
     rows = {}
     for n in args.trials:
         with_out, sim_only = [], []
@@ -95,7 +102,8 @@ def main(argv: list[str] | None = None) -> int:
             "worker_rss_mb": statistics.median(w["worker_rss_mb"] for w in with_out),
             "rss_sim_mb": statistics.median(s["peak_rss_mb"] for s in sim_only),
         }
-    print(f"{args.scenario.name}: outputs vs simulation only (fresh process each; machine shared)")
+    print(f"{args.scenario.name}: outputs vs simulation only (fresh process each; machine shared: load average "
+          f"{load_before:.1f} before, {os.getloadavg()[0]:.1f} after, {os.cpu_count()} cores)")
     print(f"{'trials':>6s} {'run':>5s} {'wall s':>8s} {'sim s':>8s} {'outputs':>8s} {'cpu s':>8s} {'out cpu':>8s} "
           f"{'files':>6s} {'RSS MB':>8s} {'worker':>8s} {'RSS sim':>8s}")
     for n, row in rows.items():

@@ -198,15 +198,20 @@ def _worker_init() -> None:
         signal.signal(signal.SIGHUP, signal.SIG_IGN)
 
 
+_DRAWN: list = []  # a worker's last figure: cleared when it starts the next one, not before it reports
+
+
 def _render_one(index: int) -> str | None:
     from .viz.plots import save_figure
 
+    while _DRAWN:  # memory stays at one figure; clearing (0.08 s for metrics_per_trial.png) waits
+        _DRAWN.pop().clear()
     name, make = _JOB["makers"][index]
     fig = make()
     if fig is None:
         return None
     path = save_figure(fig, Path(_JOB["out_dir"]) / name)
-    fig.clear()
+    _DRAWN.append(fig)
     return str(path)
 
 
@@ -333,9 +338,10 @@ def viewer_page(out_dir: Path, robot, resolved: dict, tool_position0_m, title: s
                                   title=title, labels=trial_labels(summary, shown)))
 
 
-def _prepare_imports(plots: bool, viewer: bool) -> None:
+def _prepare(plots: bool, viewer: bool, robot=None) -> None:
     """Import what the outputs need (about 0.35 s for matplotlib, 0.4 s for the viewer's meshcat,
-    pyzmq, IPython and pinocchio's visualiser)."""
+    pyzmq, IPython and pinocchio's visualiser) and prepare the robot's part of the viewer page
+    (its meshes: 1.4 s for the UR10)."""
     import warnings
 
     if plots:
@@ -350,7 +356,13 @@ def _prepare_imports(plots: bool, viewer: bool) -> None:
             import pinocchio.visualize  # noqa: F401
             import umsgpack  # noqa: F401
 
-            from .viz import viewer as _viewer  # noqa: F401
+            from .viz import viewer as _viewer
+
+        if robot is not None:
+            try:
+                _viewer.prepare_robot(robot)
+            except Exception:  # noqa: BLE001 - the page at the end does it again and reports the error
+                pass
 
 
 def _serve(conn, other, job: dict) -> None:
@@ -374,7 +386,7 @@ def _serve(conn, other, job: dict) -> None:
     early: dict[str, bytes] = {}  # file name -> PNG, figures drawn before the run ended
     trajectories: dict[str, Trajectory] = {}
     try:
-        _prepare_imports(job["plots"], job["viewer"])
+        _prepare(job["plots"], job["viewer"], job["robot"])
         while True:
             try:
                 msg = conn.recv()

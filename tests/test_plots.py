@@ -112,6 +112,23 @@ def check_layout(fig):
         for ax in axes:
             assert not inner(box).overlaps(ax.get_window_extent(renderer)), (
                 f"legend {[t.get_text() for t in legend.get_texts()]} overlaps the axes {ax.get_ylabel()!r}")
+    # every text the draw shows lies inside the figure (nothing clipped), and no axis's tick labels,
+    # label or offset text run into another axes (window extents of what was drawn)
+    frames = {id(ax): ax.get_window_extent(renderer) for ax in axes}
+    for ax in axes:
+        boxes = [(f"{name} axis of {ax.get_ylabel() or ax.get_title()!r}", axis.get_tightbbox(renderer))
+                 for name, axis in (("x", ax.xaxis), ("y", ax.yaxis))]
+        boxes += [(f"title {t.get_text()!r}", t.get_window_extent(renderer))
+                  for t in (ax.title, ax._left_title, ax._right_title) if t.get_text()]
+        for what, box in boxes:
+            if box is None or box.width == 0:
+                continue
+            assert figbox.x0 - 1 <= box.x0 and box.x1 <= figbox.x1 + 1 and figbox.y0 - 1 <= box.y0 \
+                and box.y1 <= figbox.y1 + 1, f"the {what} runs off the figure: {box} vs {figbox}"
+            for other in axes:
+                if other is not ax and id(other) in frames:
+                    assert not inner(box, 2.0).overlaps(frames[id(other)]), (
+                        f"the {what} runs into the axes {other.get_ylabel() or other.get_title()!r}")
     title = fig._suptitle
     if title is not None and title.get_text():
         tbox = inner(title.get_window_extent(renderer))

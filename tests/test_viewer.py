@@ -394,3 +394,30 @@ def test_paper_impedance_controllers_declare_their_stiffness(name, overrides, so
     assert scene.trials[-1].n_ellipsoids > 0, scene.notes
     assert any(source in n for n in scene.notes), scene.notes
     assert scene.ellipsoid_scale_n > 0
+
+
+def test_a_prepared_robot_gives_the_same_page_with_its_meshes_packed_once(planar):
+    """The output worker prepares the robot's meshes while the trials run (prepare_robot); the page
+    written at the end reuses them: the same commands as a page built from nothing."""
+    robot, traj, _ = planar
+    viewer._ROBOT_PART.clear()
+    cold = viewer.build_scene(robot, {"": traj}, environment=PLANE)
+    _, cold_cmds, _ = _decode_page(viewer.scene_html(cold))
+    viewer._ROBOT_PART.clear()
+    viewer.prepare_robot(robot)
+    prepared = viewer._ROBOT_PART["commands"]
+    assert any(c["type"] == "set_object" for c in prepared)
+    packed = dict(viewer._ROBOT_PART["packed"])
+    warm = viewer.build_scene(robot, {"": traj}, environment=PLANE)
+    assert all(any(c is p for c in warm.commands) for p in prepared)  # recorded once, reused
+    _, warm_cmds, _ = _decode_page(viewer.scene_html(warm))
+    assert viewer._ROBOT_PART["packed"] == packed  # nothing packed again
+
+    def strip(cmds):  # meshcat names its objects with time-based UUIDs
+        return json.loads(re.sub(r"[0-9a-f]{8}-[0-9a-f]{4}-[0-9a-f]{4}-[0-9a-f]{4}-[0-9a-f]{12}", "u",
+                                 json.dumps(cmds, default=lambda o: [o.type, base64.b64encode(o.data).decode()])))
+
+    assert strip(warm_cmds) == strip(cold_cmds)
+    other = load_robot("planar_2dof")  # another robot model: nothing of the first one is reused
+    scene = viewer.build_scene(other, {"": traj}, environment=PLANE)
+    assert viewer._ROBOT_PART["robot"] is other and not any(c is p for c in scene.commands for p in prepared)

@@ -70,8 +70,11 @@ _MOVE_REL = 1e-3
 def _figure(rows: int, cols: int, *, size=(8.0, 6.0), sharex=True):
     from matplotlib.figure import Figure
 
-    # constrained layout: suptitle, colorbar and the outside legend never overlap the axes
-    fig = Figure(figsize=size, dpi=_DPI, layout="constrained")
+    from .layout import GridLayout
+
+    # a grid layout measured from the axes' text (as constrained layout, cheaper): suptitle,
+    # colorbar and the outside legend never overlap the axes
+    fig = Figure(figsize=size, dpi=_DPI, layout=GridLayout())
     axs = fig.subplots(rows, cols, sharex=sharex, squeeze=False)
     return fig, axs
 
@@ -201,8 +204,16 @@ class TrialStyle:
 
         visible = [ax for ax in np.ravel(axs) if ax.get_visible()]
         if self.learning:
+            from .layout import GridLayout
+
             sm = ScalarMappable(norm=self.norm, cmap=self.cmap)
-            cbar = fig.colorbar(sm, ax=visible, shrink=0.9, aspect=30, pad=0.02)
+            engine = fig.get_layout_engine()
+            if isinstance(engine, GridLayout):  # beside the whole grid, placed by the layout
+                cax = fig.add_axes((0.9, 0.1, 0.02, 0.8), label="<colorbar>")
+                cbar = fig.colorbar(sm, cax=cax)
+                engine.colorbar = (cax, 0.9, 30.0)
+            else:
+                cbar = fig.colorbar(sm, ax=visible, shrink=0.9, aspect=30, pad=0.02)
             cbar.set_label("trial k")
             cbar.ax.yaxis.set_major_locator(MaxNLocator(integer=True))
         _figure_legend(fig, visible, extra_handles)

@@ -437,10 +437,16 @@ def build_scene(robot: RobotModel, trajectories: dict[str, Trajectory], *, envir
         notes.append("external force pulses at the tool (no contact surface); the force arrow shows them")
 
     # --- robot -------------------------------------------------------------------------------
-    _, visual_model = robot.geometry_models()
+    part = _robot_part(robot)
+    visual_model = part["visual"]
     viz = MeshcatVisualizer(robot.model, None, visual_model)
     viz.initViewer(viewer=vis)
+    first_robot_command = len(rec.commands)
     viz.loadViewerModel(rootNodeName=ROBOT_NODE)
+    if part["commands"] is None:
+        _keep_robot_commands(part, rec.commands[first_robot_command:])
+    else:  # the same meshes as recorded before (prepare_robot): reused with their packed form
+        rec.commands[first_robot_command:] = part["commands"]
     q_first = np.asarray(next(reversed(trajectories.values())).q[0], dtype=float)
     viz.display(q_first)
     geom_names = [viz.getViewerNodeName(g, pin.GeometryType.VISUAL) for g in visual_model.geometryObjects]
@@ -726,12 +732,57 @@ def build_scene(robot: RobotModel, trajectories: dict[str, Trajectory], *, envir
 # --------------------------------------------------------------------------------------------
 
 def _pack(cmd: dict, compress: bool) -> dict:
+    packed = _ROBOT_PART.get("packed")
+    if packed is not None and (id(cmd), compress) in packed:
+        return packed[(id(cmd), compress)]  # a robot mesh, packed before
     import umsgpack
 
     data = umsgpack.packb(cmd)
     if compress and len(data) > _COMPRESS_ABOVE_BYTES:
-        return {"z": 1, "d": base64.b64encode(zlib.compress(data, 6)).decode("ascii")}
-    return {"z": 0, "d": base64.b64encode(data).decode("ascii")}
+        out = {"z": 1, "d": base64.b64encode(zlib.compress(data, 6)).decode("ascii")}
+    else:
+        out = {"z": 0, "d": base64.b64encode(data).decode("ascii")}
+    if packed is not None and id(cmd) in _ROBOT_PART["ids"]:
+        packed[(id(cmd), compress)] = out
+    return out
+
+
+# The robot's part of a scene does not depend on the trials: its visual geometry (the meshes
+# loaded from the URDF's files: 0.5 s for the UR10) and the meshcat objects of its meshes with
+# their packed form on the page (zlib: 0.85 s for the UR10). It is kept for the last robot drawn,
+# so that a learning run's output worker prepares it while the trials run (prepare_robot) and the
+# page written at the end reuses it.
+_ROBOT_PART: dict = {}
+
+
+def _robot_part(robot: RobotModel) -> dict:
+    if _ROBOT_PART.get("robot") is not robot:
+        _, visual = robot.geometry_models()
+        _ROBOT_PART.clear()
+        _ROBOT_PART.update(robot=robot, visual=visual, commands=None, ids=set(), packed={})
+    return _ROBOT_PART
+
+
+def _keep_robot_commands(part: dict, commands: list[dict]) -> None:
+    part["commands"] = list(commands)
+    part["ids"] = {id(c) for c in commands}
+
+
+def prepare_robot(robot: RobotModel, *, compress: bool = True) -> None:
+    """Load, convert and pack ``robot``'s meshes for the next viewer pages of this robot (what
+    :func:`build_scene` and :func:`scene_html` would do first, without the trials)."""
+    import meshcat
+    from pinocchio.visualize import MeshcatVisualizer
+
+    part = _robot_part(robot)
+    if part["commands"] is None:
+        rec = _RecordingWindow()
+        viz = MeshcatVisualizer(robot.model, None, part["visual"])
+        viz.initViewer(viewer=meshcat.Visualizer(window=rec))
+        viz.loadViewerModel(rootNodeName=ROBOT_NODE)
+        _keep_robot_commands(part, rec.commands)
+    for cmd in part["commands"]:
+        _pack(cmd, compress)
 
 
 def _hex(color: int) -> str:
