@@ -22,6 +22,10 @@ from matplotlib import cbook, rcParams
 from matplotlib.font_manager import FontProperties
 from matplotlib.layout_engine import LayoutEngine
 
+def _rc(key: str):
+    return rcParams[key]  # type: ignore[index]  # (typed with literal keys only)
+
+
 PAD_PT = 3.0  # space between the grid's cells and around the figure's edge (constrained layout's)
 _OFFSET_TEXT_PAD_PT = 3.0  # matplotlib's Axis.OFFSETTEXTPAD
 
@@ -81,7 +85,7 @@ def _tick_labels_size(axis, renderer, side: str) -> tuple[float, float, str]:
     params = axis.get_tick_params(which="major")
     if not params.get(f"label{side}", side in ("bottom", "left")):
         return 0.0, 0.0, ""
-    prop = FontProperties(size=params.get("labelsize", rcParams[f"{axis.axis_name}tick.labelsize"]))
+    prop = FontProperties(size=params.get("labelsize", _rc(f"{axis.axis_name}tick.labelsize")))
     major, offset = _tick_text(axis, "major")
     minor, _ = _tick_text(axis, "minor")
     sizes = [_text_size(renderer, s, prop) for s in {*major, *minor}]
@@ -94,9 +98,9 @@ def _tick_room_pt(axis) -> float:
     """Points between the axes' edge and its tick labels: tick length (outward) and pad."""
     params = axis.get_tick_params(which="major")
     name = axis.axis_name
-    size = params.get("length", rcParams[f"{name}tick.major.size"])
-    pad = params.get("pad", rcParams[f"{name}tick.major.pad"])
-    direction = params.get("direction", rcParams[f"{name}tick.direction"])
+    size = params.get("length", _rc(f"{name}tick.major.size"))
+    pad = params.get("pad", _rc(f"{name}tick.major.pad"))
+    direction = params.get("direction", _rc(f"{name}tick.direction"))
     return pad + (size if direction == "out" else size / 2 if direction == "inout" else 0.0)
 
 
