@@ -22,12 +22,12 @@ from matplotlib import cbook, rcParams
 from matplotlib.font_manager import FontProperties
 from matplotlib.layout_engine import LayoutEngine
 
-def _rc(key: str):
-    return rcParams[key]  # type: ignore[index]  # (typed with literal keys only)
-
-
 PAD_PT = 3.0  # space between the grid's cells and around the figure's edge (constrained layout's)
 _OFFSET_TEXT_PAD_PT = 3.0  # matplotlib's Axis.OFFSETTEXTPAD
+
+
+def _rc(key: str):
+    return rcParams[key]  # type: ignore[index]  # (typed with literal keys only)
 
 
 class GridLayout(LayoutEngine):
