@@ -284,14 +284,14 @@ class CartesianImpedance(Controller):
         return _new_command(Command, (tau, info))
 
     def compiled_form(self) -> dict | None:
-        """The kernel's form of :meth:`step` (all six axes, non-redundant arm, no friction estimate, this
-        class's own step): the granted model, tool frame, G of eq. (32), R_dᵀ and λ². Else None."""
-        if type(self).step is not CartesianImpedance.step or not self._full or self.redundant:
-            return None
-        if self.friction is not None:
+        """The kernel's form of :meth:`step` (this class's own step): the granted model, tool frame, G of
+        eq. (32), R_dᵀ, λ², the task rows, the null-space posture terms and the friction estimate."""
+        if type(self).step is not CartesianImpedance.step:
             return None
         return {"kind": "cartesian_impedance", "model": self.model, "frame_id": self.fid, "G": self._G.copy(),
-                "R_dT": self.R_dT, "lam2": self.lam2, "force_feedback": self.force_feedback}
+                "R_dT": self.R_dT, "lam2": self.lam2, "force_feedback": self.force_feedback,
+                "rows": self.rows.copy(), "posture": self.posture, "kn": self.kn, "dn": self.dn,
+                "friction": self.friction}
 
     def constant_info(self) -> dict:
         return {"stiffness": self._K_xyz, "damping": self._D_xyz}

@@ -67,6 +67,14 @@ class GravityCompensatedPD(_FeedforwardMixin, Controller):
         tau = tau + self._ff(t)
         return Command(tau, {"joint_error": e})
 
+    def compiled_form(self) -> dict | None:
+        """The kernel's form of :meth:`step` (this class's own step): the granted model (None: no gravity
+        compensation), K_p, K_d and the learned feed-forward (a function of t giving τ_ff, or None)."""
+        if type(self).step is not GravityCompensatedPD.step or type(self)._ff is not _FeedforwardMixin._ff:
+            return None
+        return {"kind": "pd_gravity", "model": None if self.dyn is None else self.dyn.model,
+                "kp": self.kp, "kd": self.kd, "feedforward": None if self.feedforward is None else self._ff}
+
 
 class JointImpedance(_FeedforwardMixin, Controller):
     """Joint impedance by inverse dynamics with the granted model:
@@ -124,6 +132,16 @@ class JointImpedance(_FeedforwardMixin, Controller):
             tau += self.context.friction.torque(v)
         tau = tau + self._ff(t)
         return Command(tau, {"joint_error": e})
+
+    def compiled_form(self) -> dict | None:
+        """The kernel's form of :meth:`step` (this class's own step, no feed-forward profile): the granted
+        model, tool frame, M_d⁻¹, M_d⁻¹D_d, M_d⁻¹K_d, force feedback and the friction estimate."""
+        if type(self).step is not JointImpedance.step or type(self)._ff is not _FeedforwardMixin._ff:
+            return None
+        return {"kind": "joint_impedance", "model": self.dyn.model, "frame_id": self.frame_id,
+                "Md_inv": self.Md_inv, "Md_inv_Dd": self.Md_inv_Dd, "Md_inv_Kd": self.Md_inv_Kd,
+                "force_feedback": self.force_feedback, "friction": self.context.friction,
+                "feedforward": None if self.feedforward is None else self._ff}
 
     # --- variable impedance (impctl.controllers.base.VariableImpedance) ---------------------------
     def impedance_axes(self) -> tuple[str, ...]:

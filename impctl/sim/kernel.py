@@ -2,23 +2,38 @@
 
 The package ``impctl-kernel`` (``kernel/`` in the repository, built by ``make`` with
 scikit-build-core and nanobind against the installed ``pin`` wheel's own libpinocchio) provides
-the module ``_impctl_kernel``: a whole trial of the rigid plant (semi-implicit Euler, Pinocchio's
-articulated-body algorithm with the contact force at the tool), or RK4, a Kelvin–Voigt plane or free
-space, the F/T sensor's noise and first-order low-pass, torque limits, the divergence bound and
-the built-in Cartesian impedance controller, in C++. Nothing above ``sim/`` knows whether it is
-there: :meth:`Simulator.run` asks :func:`plan` whether the trial is one the kernel covers and
+the module ``_impctl_kernel``: whole trials of :meth:`Simulator.run` in C++ (kernel/src/: plant,
+controllers, the trial loop, each its own translation unit). Nothing above ``sim/`` knows whether it
+is there: :meth:`Simulator.run` asks :func:`plan` whether the trial is one the kernel covers and
 otherwise runs its Python loop. A controller takes part only through its documented
-:meth:`~impctl.controllers.base.Controller.compiled_form` (None for every Python-only
-controller), never by the simulator reading its state.
+:meth:`~impctl.controllers.base.Controller.compiled_form` (None for every Python-only controller),
+never by the simulator reading its state.
 
-Covered (everything else, and every trial when the module is missing or ``IMPCTL_KERNEL=0`` is
-set, runs the pure-Python path, which is the reference): a rigid :class:`~impctl.sim.plant.Plant`
-without friction or joint damping, ``semi_implicit_euler`` or ``rk4``, an ideal actuator, no sensing
-delay, exact joint sensors, :class:`~impctl.sim.contact.FreeSpace` or
-:class:`~impctl.sim.contact.SpringDamperPlane`, nq = nv = 6, and a controller whose
-``compiled_form()`` is the Cartesian impedance law. The kernel agrees with the Python path to
-≤ 1e-12 (tests/test_kernel.py): the Pinocchio calls are the same compiled instantiations, only the
-rounding of the small dense products differs (Eigen against BLAS/LAPACK).
+Covered (:func:`uncovered` names the first rule a trial breaks; everything else, and every trial
+when the module is missing or ``IMPCTL_KERNEL=0`` is set, runs the pure-Python path, which is the
+reference):
+
+- the plant: a rigid :class:`~impctl.sim.plant.Plant` of any size (nq, nv), with Pinocchio's
+  articulated-body forward dynamics and the contact force at the tool frame; joint friction
+  :class:`~impctl.friction.ViscousCoulomb` or :class:`~impctl.friction.Exponential` (its own
+  ``smoothing_velocity``, offset, ``literal_eq25``) or none, URDF joint damping, both
+  ``friction_integration`` variants (implicit: the model copy whose armature carries h·D, as
+  :meth:`~impctl.sim.plant.Plant.velocity_update`), torque limits;
+- ``semi_implicit_euler`` or ``rk4`` (friction explicit in the stages), physics sub-steps;
+- the actuation path: an actuation delay and the first-order actuator lag
+  (:class:`~impctl.sim.actuators.Actuator`, ``tau_applied`` logged);
+- :class:`~impctl.sim.contact.FreeSpace` or :class:`~impctl.sim.contact.SpringDamperPlane`;
+- the F/T sensor's noise (drawn in numpy from the trial's generator, so the random stream is
+  unchanged) and low-pass; exact joint sensors, no sensing delay;
+- the controllers whose ``compiled_form()`` is one of :data:`KINDS`: the Cartesian impedance law
+  (any task axes, the null-space posture term of a redundant arm, the friction estimate), the joint
+  impedance and the gravity-compensated PD (the friction estimate, the learned feed-forward torque).
+
+The kernel agrees with the Python path to ≤ 1e-12 (tests/test_kernel.py): the Pinocchio calls are the
+same compiled functions of libpinocchio, the friction uses numpy's own float64 tanh/exp loops (bit for
+bit, ``_numpy_math``), and only the rounding of the small dense products differs (Eigen against
+BLAS/LAPACK). One difference on purpose: where J Jᵀ + λ²I is not positive definite in floating point
+(λ = 0 at a singular pose), Python's least squares and the kernel's LDLᵀ solve differ.
 """
 
 from __future__ import annotations
@@ -31,20 +46,24 @@ import numpy as np
 
 ENV_VAR = "IMPCTL_KERNEL"  # "0" / "off": always the Python path
 MODULE = "_impctl_kernel"
+#: the ``compiled_form()["kind"]`` values the kernel runs
+KINDS = ("cartesian_impedance", "joint_impedance", "pd_gravity")
 
 _module: Any = None
 _import_error: str | None = None
+_numpy_math = False  # numpy's float64 tanh/exp loops installed in the kernel (friction)
 
 
 def _load() -> Any:
-    global _module, _import_error
+    global _module, _import_error, _numpy_math
     if _module is None and _import_error is None:
         try:
             import _impctl_kernel  # type: ignore[import-not-found]
 
+            _numpy_math = bool(_impctl_kernel.install_numpy_math(np.tanh, np.exp))
             _module = _impctl_kernel
-        except ImportError as exc:  # not built, or built against another libpinocchio
-            _import_error = str(exc)
+        except (ImportError, AttributeError) as exc:  # not built, built against another libpinocchio, or older
+            _module, _import_error = None, str(exc)
     return _module
 
 
@@ -66,8 +85,9 @@ def describe() -> str:
         label = MODULE
     if not enabled():
         return f"installed ({label}), switched off by {ENV_VAR}: pure-Python loop"
-    return (f"installed ({label}): rigid plant + plane contact + F/T sensor + Cartesian impedance trials run "
-            "compiled, everything else in Python")
+    return (f"installed ({label}): rigid-plant trials (friction, joint damping, actuator delay/lag, free space or "
+            "a Kelvin-Voigt plane, F/T sensor) with the Cartesian/joint impedance or PD controller run compiled, "
+            "everything else in Python")
 
 
 def available() -> bool:
@@ -75,21 +95,60 @@ def available() -> bool:
     return _load() is not None
 
 
-def covers(sim, controller) -> bool:
-    """Whether the kernel covers a trial of ``sim`` with ``controller`` (the rules of the module
-    docstring; whether the module is installed is not asked)."""
+def _friction_args(model) -> tuple | None:
+    """The kernel's (kind, 1/v_s, four parameter arrays, flag) of a friction model it evaluates exactly as
+    impctl.friction does (None: not one of them). No friction and :class:`~impctl.friction.NoFriction`
+    are kind 0; the derived constants are computed as the models' ``__post_init__`` computes them."""
+    from ..friction import Exponential, NoFriction, ViscousCoulomb
+
+    empty = np.zeros(0)
+    if model is None or type(model) is NoFriction:
+        return (0, 0.0, empty, empty, empty, empty, False)
+    c = np.ascontiguousarray
+    if type(model) is ViscousCoulomb:
+        has_offset = model.offset is not None and bool(np.any(model.offset != 0.0))
+        return (1, 1.0 / model.smoothing_velocity, c(model.viscous, dtype=float), c(model.coulomb, dtype=float),
+                c(model.offset, dtype=float) if has_offset else empty, empty, False)
+    if type(model) is Exponential:
+        return (2, 1.0 / model.smoothing_velocity, c(model.eta1, dtype=float), c(model.eta3, dtype=float),
+                c(model.eta2 - model.eta3, dtype=float), c(-model.eta4, dtype=float), bool(model.literal_eq25))
+    return None
+
+
+def uncovered(sim, controller) -> str | None:
+    """Why the kernel does not cover a trial of ``sim`` with ``controller`` (the rules of the module
+    docstring), or None when it does; whether the module is installed is not asked."""
     from .contact import FreeSpace, SpringDamperPlane
     from .plant import Plant
 
     plant, env = sim.plant, sim.environment
-    if type(plant) is not Plant or plant.has_dissipation or plant.nq != 6 or plant.nv != 6:
-        return False
-    if sim.integrator not in ("semi_implicit_euler", "rk4") or not sim.actuator.ideal or sim._sense_line.delay:
-        return False
-    if not sim.joint_sensor.exact or type(env) not in (FreeSpace, SpringDamperPlane):
-        return False
+    if type(plant) is not Plant:
+        return f"the plant is a {type(plant).__name__} (the kernel has the rigid Plant only)"
+    if _friction_args(plant.friction) is None:
+        return f"the plant's friction model {type(plant.friction).__name__} has no compiled form"
+    if sim.integrator not in ("semi_implicit_euler", "rk4"):
+        return f"integrator {sim.integrator!r}"
+    if sim._sense_line.delay:
+        return "a sensing delay"
+    if not sim.joint_sensor.exact:
+        return "noisy or filtered joint sensors"
+    if type(env) not in (FreeSpace, SpringDamperPlane):
+        return f"the environment is a {type(env).__name__} (the kernel has free space and SpringDamperPlane)"
     form = controller.compiled_form() if hasattr(controller, "compiled_form") else None
-    return form is not None and form.get("kind") == "cartesian_impedance"
+    if form is None or form.get("kind") not in KINDS:
+        return f"the controller {type(controller).__name__} has no compiled_form"
+    if _friction_args(form.get("friction")) is None:
+        return f"the controller's friction estimate {type(form['friction']).__name__} has no compiled form"
+    if form["kind"] != "cartesian_impedance" and plant.nq != plant.nv:
+        return "a joint-space controller needs nq = nv"
+    if form["kind"] == "cartesian_impedance" and len(form["rows"]) < plant.nv and plant.nq != plant.nv:
+        return "the null-space posture term needs nq = nv"
+    return None
+
+
+def covers(sim, controller) -> bool:
+    """Whether the kernel covers a trial of ``sim`` with ``controller`` (:func:`uncovered` is None)."""
+    return uncovered(sim, controller) is None
 
 
 def plan(sim, controller) -> dict | None:
@@ -97,40 +156,84 @@ def plan(sim, controller) -> dict | None:
     when the kernel is absent, switched off, or does not cover the trial (:func:`covers`)."""
     if not enabled() or _load() is None or not covers(sim, controller):
         return None
+    form = controller.compiled_form()
+    if (sim.plant.friction is not None or form.get("friction") is not None) and not _numpy_math:
+        return None  # numpy's tanh/exp loops were not found: the friction would not be bit-identical
     sensor = sim.force_sensor
-    return {"plant": sim.plant, "env": sim.environment, "form": controller.compiled_form(),
+    return {"plant": sim.plant, "env": sim.environment, "form": form,
             "noise": sensor._noise, "alpha": float(sensor.filter.alpha)}
+
+
+def _compiled_friction(k: Any, model) -> Any:
+    args = _friction_args(model)
+    if args is None:
+        raise ValueError(f"friction model {type(model).__name__} has no compiled form")
+    return k.Friction(*args)
+
+
+def _controller(k: Any, form: dict, nq: int, nv: int) -> Any:
+    c = np.ascontiguousarray
+    kind = form["kind"]
+    friction = _compiled_friction(k, form.get("friction"))
+    if kind == "cartesian_impedance":
+        return k.CartesianImpedance(
+            form["model"], int(form["frame_id"]), c(form["G"], dtype=float), c(form["R_dT"], dtype=float),
+            float(form["lam2"]), bool(form["force_feedback"]), c(form["rows"], dtype=float),
+            c(form["posture"], dtype=float), float(form["kn"]), float(form["dn"]), friction,
+        )
+    if kind == "joint_impedance":
+        return k.JointImpedance(
+            form["model"], int(form["frame_id"]), c(form["Md_inv"], dtype=float), c(form["Md_inv_Dd"], dtype=float),
+            c(form["Md_inv_Kd"], dtype=float), bool(form["force_feedback"]), friction,
+        )
+    return k.GravityPD(form["model"], nq, nv, c(form["kp"], dtype=float), c(form["kd"], dtype=float))
 
 
 def run_trial(p: dict, sim, q0: np.ndarray, v0: np.ndarray, n_steps: int, pd, vd, ad, logs: dict) -> tuple[int, bool]:
     """Run the trial planned by :func:`plan` into the preallocated ``logs`` (q, v, tau, wm, wt, pos,
-    rot, pose_error: (n_steps, …) C-contiguous float arrays). Returns (steps completed, ok)."""
+    rot: (n_steps, …) C-contiguous float arrays); adds ``logs["info"]``, the per-step info arrays by
+    name (the controller's ``pose_error`` (n_steps, 6) or ``joint_error`` (n_steps, nv), and
+    ``tau_applied`` with a non-ideal actuator). Returns (steps completed, ok)."""
     k = _module
     plant, env, form = p["plant"], p["env"], p["form"]
+    c = np.ascontiguousarray
     plane = type(env).__name__ == "SpringDamperPlane"
     limits = plant.torque_limit if plant.torque_limit is not None else np.zeros(0)
     cplant = k.Plant(
-        plant.model, plant.frame_id, np.ascontiguousarray(limits, dtype=float), 1 if plane else 0,
-        np.ascontiguousarray(env.normal if plane else np.zeros(3), dtype=float),
+        plant.model, plant.frame_id, c(limits, dtype=float), 1 if plane else 0,
+        c(env.normal if plane else np.zeros(3), dtype=float),
         float(env._offset) if plane else 0.0, float(env.stiffness) if plane else 0.0,
         float(env.damping) if plane else 0.0,
     )
-    none = k.Friction(0, 0.0, *([np.zeros(0)] * 4), False)
-    cctrl = k.CartesianImpedance(
-        form["model"], int(form["frame_id"]), np.ascontiguousarray(form["G"], dtype=float),
-        np.ascontiguousarray(form["R_dT"], dtype=float), float(form["lam2"]), bool(form["force_feedback"]),
-        np.arange(6, dtype=float), np.zeros(0), 0.0, 0.0, none,
-    )
+    cplant.set_dissipation(_compiled_friction(k, plant.friction), c(plant.joint_damping, dtype=float),
+                           plant.friction_integration == "implicit")
+    cctrl = _controller(k, form, plant.nq, plant.nv)
+    joint = form["kind"] != "cartesian_impedance"
+    info = np.empty((n_steps, plant.nv if joint else 6))
+    # the learned feed-forward torque the controller adds at each step's time (its own function of t)
+    ff = form.get("feedforward")
+    times = (np.arange(n_steps) * sim.control_dt).tolist()  # the simulator's sample times
+    feedforward = np.zeros(0) if ff is None else c(np.array([ff(t) for t in times], dtype=float))
+    act = sim.actuator
+    decay = float(act._decay) if act.has_lag else 1.0
+    tau_applied = np.empty((n_steps, plant.nv)) if not act.ideal else np.zeros(0)
     noise = p["noise"]
-    noise = np.zeros(0) if noise is None else np.ascontiguousarray(noise[:n_steps], dtype=float)
+    noise = np.zeros(0) if noise is None else c(noise[:n_steps], dtype=float)
     filter_y = np.zeros(6)
     done, status = k.run_trial(
-        cplant, cctrl, np.ascontiguousarray(q0, dtype=float), np.ascontiguousarray(v0, dtype=float), int(n_steps),
-        int(sim.substeps), float(sim.physics_dt), sim.integrator == "rk4", noise, p["alpha"], pd, vd, ad,
-        float(sim._bound2),
-        logs["q"], logs["v"], logs["tau"], logs["wm"], logs["wt"], logs["pos"], logs["rot"], logs["pose_error"],
+        cplant, cctrl, c(q0, dtype=float), c(v0, dtype=float), int(n_steps), int(sim.substeps),
+        float(sim.physics_dt), sim.integrator == "rk4", noise, p["alpha"], int(act.delay_steps), act.has_lag, decay,
+        feedforward, pd, vd, ad, float(sim._bound2),
+        logs["q"], logs["v"], logs["tau"], logs["wm"], logs["wt"], logs["pos"], logs["rot"], info, tau_applied,
         filter_y,
     )
+    logs["info"] = {"joint_error" if joint else "pose_error": info}
+    if not act.ideal:
+        logs["info"]["tau_applied"] = tau_applied
     q, v, pos, vel, rot, f = k.plant_state(cplant)
     sim._adopt_kernel_state(q, v, pos, vel, rot.reshape(3, 3), f, logs["tau"][done - 1].copy(), done, filter_y)
+    if not act.ideal:
+        # what reached the joints over the last period (the actuator's delay line and lag state are not
+        # handed back: run() ends the trial, the next one resets them)
+        sim._tau_applied = tau_applied[done - 1].copy()
     return done, status == 0

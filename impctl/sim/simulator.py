@@ -529,11 +529,10 @@ class Simulator:
         # the compiled kernel when it covers this trial (impctl.sim.kernel), else the loop below
         plan = None if (should_stop is not None and should_stop()) else kernel.plan(self, controller)
         if plan is not None:
-            log_err = np.empty((n_steps, 6))
-            logs = {"q": log_q, "v": log_v, "tau": log_tau, "wm": log_wm, "wt": log_wt, "pos": log_pos,
-                    "rot": log_rot, "pose_error": log_err}
+            logs: dict = {"q": log_q, "v": log_v, "tau": log_tau, "wm": log_wm, "wt": log_wt, "pos": log_pos,
+                          "rot": log_rot}
             n, ok = kernel.run_trial(plan, self, self._q, self._v, n_steps, log_pd, log_vd, log_ad, logs)
-            info_logs["pose_error"] = log_err
+            info_logs.update(logs["info"])  # the controller's per-step info (pose_error, joint_error)
             if ok:
                 measure()  # the sample after the last step, as the loop below takes it
             else:

@@ -11,6 +11,7 @@
 #include "cartesian.hpp"
 #include "joint.hpp"
 #include "numpy_math.hpp"
+#include "pd.hpp"
 #include "plant.hpp"
 #include "trial.hpp"
 
@@ -18,7 +19,7 @@ using namespace impk;
 
 namespace {
 
-Friction make_friction(int kind, double inv_vs, const Arr &p1, const Arr &p2, const Arr &p3, const Arr &p4,
+Friction make_friction(int kind, double inv_vs, const CArr &p1, const CArr &p2, const CArr &p3, const CArr &p4,
                        bool flag) {
   Friction f;
   f.kind = kind;
@@ -54,13 +55,18 @@ struct PyCartesian : CartesianImpedance {
   template <class... A>
   PyCartesian(nb::handle m, A &&...a) : CartesianImpedance(model_of(m), std::forward<A>(a)...), owner(nb::borrow(m)) {}
 };
+struct PyPD : GravityPD {
+  nb::object owner;
+  PyPD(nb::handle m, int nq, int nv, const Eigen::MatrixXd &kp, const Eigen::MatrixXd &kd)
+      : GravityPD(m.is_none() ? nullptr : &model_of(m), nq, nv, kp, kd), owner(nb::borrow(m)) {}
+};
 struct PyJoint : JointImpedance {
   nb::object owner;
   template <class... A>
   PyJoint(nb::handle m, A &&...a) : JointImpedance(model_of(m), std::forward<A>(a)...), owner(nb::borrow(m)) {}
 };
 
-void init_plant(PyPlant *self, nb::handle m, int frame_id, const Arr &limits, int env_kind, const Arr &normal,
+void init_plant(PyPlant *self, nb::handle m, int frame_id, const CArr &limits, int env_kind, const CArr &normal,
                 double offset, double stiffness, double damping) {
   const int nv = model_nv(model_of(m));
   Environment env;
@@ -72,8 +78,8 @@ void init_plant(PyPlant *self, nb::handle m, int frame_id, const Arr &limits, in
   new (self) PyPlant(m, lim, frame_id, env);
 }
 
-void init_cartesian(PyCartesian *self, nb::handle model, int frame_id, const Arr &g, const Arr &rdt, double lam2,
-                    bool ff, const Arr &rows, const Arr &posture, double kn, double dn, const Friction &friction) {
+void init_cartesian(PyCartesian *self, nb::handle model, int frame_id, const CArr &g, const CArr &rdt, double lam2,
+                    bool ff, const CArr &rows, const CArr &posture, double kn, double dn, const Friction &friction) {
   const pinocchio::Model &mo = model_of(model);
   Eigen::VectorXi r(rows.size());
   for (size_t i = 0; i < rows.size(); ++i) r[(Eigen::Index)i] = (int)rows.data()[i];
@@ -82,7 +88,7 @@ void init_cartesian(PyCartesian *self, nb::handle model, int frame_id, const Arr
                          posture.size() ? as_vector(posture, model_nq(mo), "posture") : Vec(), kn, dn, friction);
 }
 
-void init_joint(PyJoint *self, nb::handle model, int frame_id, const Arr &mi, const Arr &mid, const Arr &mik, bool ff,
+void init_joint(PyJoint *self, nb::handle model, int frame_id, const CArr &mi, const CArr &mid, const CArr &mik, bool ff,
                 const Friction &friction) {
   const size_t n = model_nv(model_of(model));
   const Eigen::MatrixXd a = as_matrix(mi, n, n, "Md_inv"), b = as_matrix(mid, n, n, "Md_inv_Dd"),
@@ -90,10 +96,15 @@ void init_joint(PyJoint *self, nb::handle model, int frame_id, const Arr &mi, co
   new (self) PyJoint(model, (pinocchio::FrameIndex)frame_id, a, b, c, ff, friction);
 }
 
-nb::tuple trial(Plant &p, Controller &c, const Arr &q0, const Arr &v0, long n_steps, int substeps, double h, bool rk4,
-                const Arr &noise, double alpha, const Arr &pd, const Arr &vd, const Arr &ad, double bound2,
-                Arr log_q, Arr log_v, Arr log_tau, Arr log_wm, Arr log_wt, Arr log_pos, Arr log_rot, Arr log_info,
-                Arr filter_y) {
+void init_pd(PyPD *self, nb::handle model, int nq, int nv, const CArr &kp, const CArr &kd) {
+  const Eigen::MatrixXd p = as_matrix(kp, nv, nv, "kp"), d = as_matrix(kd, nv, nv, "kd");
+  new (self) PyPD(model, nq, nv, p, d);
+}
+
+nb::tuple trial(Plant &p, Controller &c, const CArr &q0, const CArr &v0, long n_steps, int substeps, double h, bool rk4,
+                const CArr &noise, double alpha, int delay, bool lag, double decay, const CArr &feedforward,
+                const CArr &pd, const CArr &vd, const CArr &ad, double bound2, Arr log_q, Arr log_v, Arr log_tau,
+                Arr log_wm, Arr log_wt, Arr log_pos, Arr log_rot, Arr log_info, Arr log_tau_applied, Arr filter_y) {
   const size_t n = (size_t)n_steps, nq = p.nq, nv = p.nv;
   TrialSettings s;
   s.n_steps = n_steps, s.substeps = substeps, s.h = h, s.rk4 = rk4, s.bound2 = bound2;
@@ -109,6 +120,11 @@ nb::tuple trial(Plant &p, Controller &c, const Arr &q0, const Arr &v0, long n_st
   b.pos = as_matrix(log_pos, n, 3, "log_pos").data();
   b.rot = as_matrix(log_rot, n, 9, "log_rot").data();
   b.info = as_matrix(log_info, n, c.info_size, "log_info").data();
+  if (feedforward.size() > 0) b.feedforward = as_matrix(feedforward, n, nv, "feedforward").data();
+  Actuator act;
+  act.delay = delay, act.lag = lag, act.decay = decay;
+  if (delay < 0) throw std::invalid_argument("actuation delay: expected >= 0 control periods");
+  if (!act.ideal()) b.tau_applied = as_matrix(log_tau_applied, n, nv, "log_tau_applied").data();
   MapRow y = as_matrix(filter_y, 1, 6, "filter_y");
   ForceSensor sensor;
   if (noise.size() > 0) {
@@ -120,7 +136,7 @@ nb::tuple trial(Plant &p, Controller &c, const Arr &q0, const Arr &v0, long n_st
   TrialResult r;
   {
     nb::gil_scoped_release release;  // the trial touches no Python object
-    r = run_trial(p, c, sensor, as_vector(q0, nq, "q0"), as_vector(v0, nv, "v0"), s, b);
+    r = run_trial(p, c, sensor, act, as_vector(q0, nq, "q0"), as_vector(v0, nv, "v0"), s, b);
   }
   y.row(0) = sensor.y.transpose();
   return nb::make_tuple(r.done, r.status);
@@ -144,16 +160,16 @@ NB_MODULE(_impctl_kernel, m) {
   nb::class_<Friction>(m, "Friction")
       .def(nb::new_(&make_friction), nb::arg("kind"), nb::arg("inv_vs"), nb::arg("p1"), nb::arg("p2"), nb::arg("p3"),
            nb::arg("p4"), nb::arg("flag"))
-      .def("torque", [](const Friction &f, const Arr &v) { return to_numpy(f.torque(as_vector(v, v.size(), "v"))); })
+      .def("torque", [](const Friction &f, const CArr &v) { return to_numpy(f.torque(as_vector(v, v.size(), "v"))); })
       .def("velocity_slope",
-           [](const Friction &f, const Arr &v) { return to_numpy(f.velocity_slope(as_vector(v, v.size(), "v"))); });
+           [](const Friction &f, const CArr &v) { return to_numpy(f.velocity_slope(as_vector(v, v.size(), "v"))); });
 
   nb::class_<Plant>(m, "PlantBase");
   nb::class_<PyPlant, Plant>(m, "Plant")
       .def("__init__", &init_plant, nb::arg("model"), nb::arg("frame_id"), nb::arg("torque_limits"),
            nb::arg("env_kind"), nb::arg("normal"), nb::arg("offset"), nb::arg("stiffness"), nb::arg("damping"))
       .def("set_dissipation",
-           [](Plant &p, const Friction &f, const Arr &b, bool implicit) {
+           [](Plant &p, const Friction &f, const CArr &b, bool implicit) {
              p.set_dissipation(f, as_vector(b, p.nv, "joint damping"), implicit);
            },
            nb::arg("friction"), nb::arg("joint_damping"), nb::arg("implicit"))
@@ -167,6 +183,9 @@ NB_MODULE(_impctl_kernel, m) {
   nb::class_<PyJoint, Controller>(m, "JointImpedance")
       .def("__init__", &init_joint, nb::arg("model"), nb::arg("frame_id"), nb::arg("Md_inv"), nb::arg("Md_inv_Dd"),
            nb::arg("Md_inv_Kd"), nb::arg("force_feedback"), nb::arg("friction"));
+
+  nb::class_<PyPD, Controller>(m, "GravityPD")
+      .def("__init__", &init_pd, nb::arg("model").none(), nb::arg("nq"), nb::arg("nv"), nb::arg("kp"), nb::arg("kd"));
 
   m.def("run_trial", &trial);
   m.def("plant_state", &plant_state, "(q, v, position, velocity, rotation (9, row-major), force) of the plant");

@@ -17,16 +17,21 @@
 namespace impk {
 
 namespace nb = nanobind;
-using Arr = nb::ndarray<double, nb::c_contig, nb::device::cpu>;
+using Arr = nb::ndarray<double, nb::c_contig, nb::device::cpu>;         // written (logs)
+using CArr = nb::ndarray<const double, nb::c_contig, nb::device::cpu>;  // read (read-only arrays accepted)
 
-inline MapRow as_matrix(const Arr &a, size_t rows, size_t cols, const char *name) {
+template <class A>
+inline MapRow as_matrix(const A &a, size_t rows, size_t cols, const char *name) {
   if (a.size() != rows * cols)
     throw std::invalid_argument(std::string(name) + ": expected " + std::to_string(rows) + "x" + std::to_string(cols) +
                                 " values, got " + std::to_string(a.size()));
   return MapRow(const_cast<double *>(a.data()), (Eigen::Index)rows, (Eigen::Index)cols);
 }
 
-inline Vec as_vector(const Arr &a, size_t n, const char *name) { return as_matrix(a, n, 1, name); }
+template <class A>
+inline Vec as_vector(const A &a, size_t n, const char *name) {
+  return as_matrix(a, n, 1, name);
+}
 
 inline nb::ndarray<nb::numpy, double> to_numpy(const Eigen::Ref<const Vec> &x) {
   double *buf = new double[x.size()];

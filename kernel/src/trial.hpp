@@ -1,8 +1,9 @@
 // One whole trial of Simulator.run (impctl/sim/simulator.py) in C++: the compiled plant, the F/T
-// sensor, torque limits and the divergence bound around a compiled controller (ideal actuator, exact
-// joint sensors, no delays).
+// sensor, torque limits, the actuation path (delay, lag) and the divergence bound around a compiled
+// controller (exact joint sensors, no sensing delay).
 #pragma once
 
+#include "actuator.hpp"
 #include "controller.hpp"
 #include "plant.hpp"
 #include "sensor.hpp"
@@ -23,6 +24,9 @@ struct TrialBuffers {
   double *q, *v, *tau;           // (n, nq), (n, nv), (n, nv)
   double *wm, *wt, *pos, *rot;   // (n, 6), (n, 6), (n, 3), (n, 9: row-major 3×3)
   double *info;                  // (n, controller.info_size)
+  const double *feedforward = nullptr;  // (n, nv): τ_ff[k] added to the controller's command (the joint
+                                        // controllers' learned feed-forward), nullptr: none
+  double *tau_applied = nullptr;        // (n, nv): what reached the joints (written when not ideal)
 };
 
 struct TrialResult {
@@ -31,7 +35,7 @@ struct TrialResult {
 };
 
 // Runs from (q0, v0); leaves the final state in the plant and the filter state in the sensor.
-TrialResult run_trial(Plant &plant, Controller &controller, ForceSensor &sensor, const Vec &q0, const Vec &v0,
-                      const TrialSettings &settings, const TrialBuffers &out);
+TrialResult run_trial(Plant &plant, Controller &controller, ForceSensor &sensor, Actuator &actuator, const Vec &q0,
+                      const Vec &v0, const TrialSettings &settings, const TrialBuffers &out);
 
 }  // namespace impk
