@@ -285,13 +285,16 @@ class CartesianImpedance(Controller):
 
     def compiled_form(self) -> dict | None:
         """The kernel's form of :meth:`step` (this class's own step): the granted model, tool frame, G of
-        eq. (32), R_dᵀ, λ², the task rows, the null-space posture terms and the friction estimate."""
+        eq. (32), R_dᵀ, λ², the task rows, the null-space posture terms, the friction estimate and M's
+        diagonal (None for a coupled M)."""
         if type(self).step is not CartesianImpedance.step:
             return None
         return {"kind": "cartesian_impedance", "model": self.model, "frame_id": self.fid, "G": self._G.copy(),
                 "R_dT": self.R_dT, "lam2": self.lam2, "force_feedback": self.force_feedback,
                 "rows": self.rows.copy(), "posture": self.posture, "kn": self.kn, "dn": self.dn,
-                "friction": self.friction}
+                "friction": self.friction,
+                # M's diagonal when M is diagonal (set_impedance's closed form, the compiled stepper's), else None
+                "inertia_diag": None if self._m_diag is None else self._m_diag.copy()}
 
     def constant_info(self) -> dict:
         return {"stiffness": self._K_xyz, "damping": self._D_xyz}
