@@ -19,6 +19,9 @@ meshes and draws the first trial's figures while the trials run, so on an idle 2
 work is off the wall time; a machine whose other core is busy shows less of that (the load average
 is printed).
 
+``tail s``: the wall time from the end of the last trial to the end of the run, less the same in
+the simulation-only run: what a user waits for once the trials are done.
+
 Targets: outputs ≤ 25 % of the wall time (30 and 100 trials); peak RSS of the 100-trial run
 ≤ 1.3× the 10-trial run (with outputs), for the run's process and for a plot worker. Both runs of
 a pair are interleaved in rounds, so a loaded machine slows them alike; the share is a ratio within
@@ -47,12 +50,16 @@ from impctl.loading import load_scenario
 from impctl.experiment import run_scenario
 trials, out = int(sys.argv[1]), sys.argv[2]
 scenario = load_scenario(sys.argv[3], [f"learner.trials={trials}"])
+last = {"t": None}
+def progress(k, n, record):
+    last["t"] = time.perf_counter()  # the end of the latest trial
 c0, t0 = os.times(), time.perf_counter()
-result = run_scenario(scenario, Path(out) if out != "-" else None)
-wall, c1 = time.perf_counter() - t0, os.times()
+result = run_scenario(scenario, Path(out) if out != "-" else None, progress=progress)
+t1 = time.perf_counter()
+wall, c1 = t1 - t0, os.times()
 cpu = sum(getattr(c1, a) - getattr(c0, a) for a in ("user", "system", "children_user", "children_system"))
 files = len([p for p in Path(out).iterdir() if not p.name.startswith(".")]) if out != "-" else 0
-print(json.dumps({"wall_s": wall, "cpu_s": cpu, "files": files,
+print(json.dumps({"wall_s": wall, "cpu_s": cpu, "files": files, "tail_s": t1 - last["t"],
                   "trials_run": result.summary["metrics"].get("trials_run"),
                   "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
                   "worker_rss_mb": resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0}))
@@ -96,6 +103,7 @@ def main(argv: list[str] | None = None) -> int:
             "share": statistics.median(shares),
             "cpu_s": statistics.median(w["cpu_s"] for w in with_out),
             "cpu_share": statistics.median(cpu_shares),
+            "tail_s": statistics.median(w["tail_s"] - s["tail_s"] for w, s in zip(with_out, sim_only)),
             "files": with_out[0]["files"],
             "trials_run": with_out[0]["trials_run"],
             "rss_mb": statistics.median(w["peak_rss_mb"] for w in with_out),
@@ -104,11 +112,12 @@ def main(argv: list[str] | None = None) -> int:
         }
     print(f"{args.scenario.name}: outputs vs simulation only (fresh process each; machine shared: load average "
           f"{load_before:.1f} before, {os.getloadavg()[0]:.1f} after, {os.cpu_count()} cores)")
-    print(f"{'trials':>6s} {'run':>5s} {'wall s':>8s} {'sim s':>8s} {'outputs':>8s} {'cpu s':>8s} {'out cpu':>8s} "
-          f"{'files':>6s} {'RSS MB':>8s} {'worker':>8s} {'RSS sim':>8s}")
+    print(f"{'trials':>6s} {'run':>5s} {'wall s':>8s} {'sim s':>8s} {'outputs':>8s} {'tail s':>7s} {'cpu s':>8s} "
+          f"{'out cpu':>8s} {'files':>6s} {'RSS MB':>8s} {'worker':>8s} {'RSS sim':>8s}")
     for n, row in rows.items():
         print(f"{n:6d} {row['trials_run']!s:>5s} {row['wall_s']:8.2f} {row['sim_s']:8.2f} "
-              f"{100 * row['share']:7.1f}% {row['cpu_s']:8.2f} {100 * row['cpu_share']:7.1f}% {row['files']:6d} "
+              f"{100 * row['share']:7.1f}% {row['tail_s']:7.2f} {row['cpu_s']:8.2f} {100 * row['cpu_share']:7.1f}% "
+              f"{row['files']:6d} "
               f"{row['rss_mb']:8.0f} {row['worker_rss_mb']:8.0f} {row['rss_sim_mb']:8.0f}")
     met = True
     for n, row in rows.items():
