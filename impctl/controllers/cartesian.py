@@ -255,7 +255,9 @@ class CartesianImpedance(Controller):
             Js, xs, hs = J[rows], xdd[rows], zv[4][rows]
         # Roveda eq. (31) with the damped pseudo-inverse J⁺ = Jᵀ (J Jᵀ + λ² I)⁻¹
         JsT = Js.T
-        A = Js.dot(JsT)
+        # J Jᵀ as a plain product with a contiguous copy of Jᵀ: numpy's A·Aᵀ special case (syrk, then a
+        # triangle copy) gives the same matrix, bit for bit, more slowly
+        A = Js.dot(JsT.copy())
         A += lam2_eye
         if redundant:
             _, y, fail = _dposv(A, xs)

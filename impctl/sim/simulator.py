@@ -38,7 +38,7 @@ from .integrators import INTEGRATORS, rk4
 from .plant import Plant
 from .sensors import ForceTorqueSensor, JointStateSensor
 
-_integrate, _new_tuple = pin.integrate, tuple.__new__
+_integrate, _new_tuple, _asarray = pin.integrate, tuple.__new__, np.asarray
 
 
 def check_timesteps(physics_dt: float, control_dt: float) -> int:
@@ -525,6 +525,8 @@ class Simulator:
         wrench_measure = None if self._wrench_exact else self.force_sensor.measure
         wrench_true = self._wrench_true
         wrench_exact = self._zero6 if self._free else wrench_true
+        saturate, command_shape, bound2, _ = self._apply_bound
+        advance = self._advance
 
         # the compiled kernel when it covers this trial (impctl.sim.kernel), else the loop below
         plan = None if (should_stop is not None and should_stop()) else kernel.plan(self, controller)
@@ -591,13 +593,26 @@ class Simulator:
                         info_logs[key] = np.zeros((n_steps, *np.shape(value)))
                 for key, value in info.items():
                     info_logs[key][k] = value
-            ok = apply(tau_cmd)
-            log_tau[k] = self._tau
             if flexible:
+                ok = apply(tau_cmd)
+                log_tau[k] = self._tau
                 for key, value in cast(FlexibleJointPlant, plant).log_command().items():
                     if k == 0:
                         info_logs[key] = np.zeros((n_steps, *np.shape(value)))
                     info_logs[key][k] = value
+            else:
+                # _apply written out (the hot loop): the same check, limits, advance and bound; the
+                # sample counter is set once after the loop (and before a divergence's message)
+                tau = _asarray(tau_cmd, dtype=float)
+                if tau.shape != command_shape:
+                    apply(tau)  # raises _apply's error
+                log_tau[k] = self._tau = tau = saturate(tau)
+                advance(tau)
+                v = self._v
+                ok = v.dot(v) < bound2
+                if not ok:
+                    self._k = k + 1
+                    self._diverge()
             if not ideal_actuator:
                 log_ta[k] = self._tau_applied
             if not ok:
@@ -609,6 +624,7 @@ class Simulator:
                 qm, vm, wm, _, actuators = measure()
         if plan is None:
             n = k + 1
+            self._k = n  # the samples simulated (the kernel's run_trial sets it itself)
         return Trajectory(
             t=log_t[:n],
             q=log_q[:n],
