@@ -70,20 +70,57 @@ _MOVE_REL = 1e-3
 def _figure(rows: int, cols: int, *, size=(8.0, 6.0), sharex=True):
     from matplotlib.figure import Figure
 
-    # constrained layout: suptitle, colorbar and the outside legend never overlap the axes
-    fig = Figure(figsize=size, dpi=_DPI, layout="constrained")
+    from .layout import GridLayout
+
+    # a grid layout measured from the axes' text (as constrained layout, cheaper): suptitle,
+    # colorbar and the outside legend never overlap the axes
+    fig = Figure(figsize=size, dpi=_DPI, layout=GridLayout())
     axs = fig.subplots(rows, cols, sharex=sharex, squeeze=False)
     return fig, axs
 
 
-def save_figure(fig, path: Path) -> Path:
-    """Write ``fig`` to ``path`` as PNG, atomically."""
+def png_bytes(fig) -> bytes:
+    """``fig`` as PNG (at the figure's dpi, :data:`_DPI`), drawn once.
+
+    ``Figure.savefig`` draws a figure with a layout engine twice (a pass with the renderer
+    disabled to run the layout, then the real one); printing through the Agg canvas runs the
+    layout inside its one draw. The file is byte-identical and costs about 30 % less
+    (``metrics_per_trial.png``: 1.7 -> 1.2 s CPU, loaded machine).
+    """
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
-    FigureCanvasAgg(fig)
+    _pin_titles(fig)
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=_DPI)
-    atomic_write_bytes(path, buf.getvalue())
+    FigureCanvasAgg(fig).print_png(buf)
+    return buf.getvalue()
+
+
+def _pin_titles(fig) -> None:
+    """Fix each axes title where matplotlib would put it anyway (``y = 1``, above the axes).
+
+    Matplotlib places a title at every draw (and at every pass of the constrained layout): it
+    measures the x axis, when its ticks are at the top, and the y axis's offset text (a "1e-5"
+    multiplier), which may push the title up. Measuring updates every tick of the axes once more,
+    about 15 % of ``metrics_per_trial.png``'s drawing. Neither applies to an axes with its x ticks
+    at the bottom, no twin or child axes and no y offset text, so its title is pinned at ``y = 1``
+    (through ``set_title``'s own switch, ``_autotitlepos``); the image is byte-identical. Call after
+    the data is plotted (the offset text depends on the limits).
+    """
+    for ax in fig.axes:
+        if getattr(ax, "_autotitlepos", False) is not None or not ax.get_title():
+            continue  # placed by hand already, a matplotlib without the switch, or no title
+        if (ax.xaxis.get_ticks_position() != "bottom" or ax.xaxis.get_label_position() != "bottom"
+                or ax.child_axes or len(ax._twinned_axes.get_siblings(ax)) > 1):
+            continue
+        formatter = ax.yaxis.get_major_formatter()
+        formatter.format_ticks(ax.yaxis.get_majorticklocs())  # what the draw computes first
+        if not formatter.get_offset():
+            ax._autotitlepos = False
+
+
+def save_figure(fig, path: Path) -> Path:
+    """Write ``fig`` to ``path`` as PNG, atomically."""
+    atomic_write_bytes(path, png_bytes(fig))
     return path
 
 
@@ -167,8 +204,16 @@ class TrialStyle:
 
         visible = [ax for ax in np.ravel(axs) if ax.get_visible()]
         if self.learning:
+            from .layout import GridLayout
+
             sm = ScalarMappable(norm=self.norm, cmap=self.cmap)
-            cbar = fig.colorbar(sm, ax=visible, shrink=0.9, aspect=30, pad=0.02)
+            engine = fig.get_layout_engine()
+            if isinstance(engine, GridLayout):  # beside the whole grid, placed by the layout
+                cax = fig.add_axes((0.9, 0.1, 0.02, 0.8), label="<colorbar>")
+                cbar = fig.colorbar(sm, cax=cax)
+                engine.colorbar = (cax, 0.9, 30.0)
+            else:
+                cbar = fig.colorbar(sm, ax=visible, shrink=0.9, aspect=30, pad=0.02)
             cbar.set_label("trial k")
             cbar.ax.yaxis.set_major_locator(MaxNLocator(integer=True))
         _figure_legend(fig, visible, extra_handles)
@@ -793,6 +838,12 @@ def write_plots(out_dir: Path, summary: dict, trajectories: dict[str, Trajectory
     demand (``impctl plot DIR --trials``). overview: False writes only those per-trial figures.
     """
     makers = list(figure_makers(summary, trajectories, trials, overview))  # checks the inputs before any file
+    return write_figures(out_dir, makers, progress)
+
+
+def write_figures(out_dir: Path, makers, progress=None) -> list[Path]:
+    """Build, write and drop the figures of ``makers`` ((file name, maker) pairs of
+    :func:`figure_makers`) one at a time in this process; returns the paths written."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     written = []
