@@ -155,8 +155,14 @@ def _compare_episodes(ck, py):
 @pytest.mark.parametrize(
     "overrides",
     [["simulation.duration_s=0.3", "gym_env.setpoint_offset=true"],
-     ["simulation.duration_s=0.2", "gym_env.action=variable_kp"]],
-    ids=["variable+offset", "variable_kp"],
+     ["simulation.duration_s=0.2", "gym_env.action=variable_kp"],
+     ["simulation.duration_s=0.1", "simulation.integrator=rk4", "simulation.physics_dt_s=0.0005",
+      "gym_env.reward=position"],
+     ["simulation.duration_s=0.1", "plant.sensors.force_noise_n=0", "plant.sensors.force_cutoff_hz=null"],
+     ["simulation.duration_s=0.1", "plant.sensors.force_noise_n=0"],
+     ["simulation.duration_s=0.1", "environment={kind: free}", "plant.sensors.force_cutoff_hz=null"]],
+    ids=["variable+offset", "variable_kp", "rk4-substeps-position-reward", "exact-sensor", "filter-only",
+         "free-unfiltered"],
 )
 def test_env_fast_path_matches_the_python_path(overrides, monkeypatch):
     py = _episodes(overrides, False, monkeypatch)
