@@ -39,6 +39,7 @@ class PythonOnlyImpedance(CartesianImpedance):
     """The built-in law through a Python override of step: no compiled form (a user's own controller)."""
 
     def step(self, t, q, v, setpoint, wrench):
+        self.seen.append(q)  # kept without a copy (lent for the call, but the Python plant's are new each step)
         return super().step(t, q, v, setpoint, wrench)
 
 
@@ -86,10 +87,13 @@ def test_run_with_a_python_controller_uses_the_compiled_plant(monkeypatch):
         exp = build(load_scenario("quickstart", ["simulation.duration_s=0.4", *QUIET]))
         ctrl = exp.controller
         ctrl.__class__ = PythonOnlyImpedance
+        ctrl.seen = []
         assert ctrl.compiled_form() is None and kernel.plan(exp.simulator, ctrl) is None
         trajs[compiled] = exp.simulator.run(ctrl, exp.reference, exp.q0, duration_s=0.4,
                                             rng=np.random.default_rng(2))
         assert (exp.simulator._compiled_stepper is not None) == compiled
+        # the joint states the controller kept are each step's own (new arrays, as from the Python plant)
+        np.testing.assert_array_equal(np.array(ctrl.seen), trajs[compiled].q)
     a, b = trajs[True], trajs[False]
     assert a.status == b.status == "ok" and len(a) == len(b) == 400
     for field in ("q", "v", "tau", "wrench_measured", "wrench_true", "tool_position", "tool_rotation"):
@@ -238,3 +242,17 @@ def test_env_fast_path_passes_check_env_and_converts_actions(monkeypatch):
     strided[::2] = a
     for action in (a.astype(np.float32), np.round(a).astype(int), strided[::2], list(a)):
         assert env.step(action)[4]["action_clipped"] is False
+
+
+def test_step_after_a_compiled_whole_trial_continues_from_its_end(monkeypatch):
+    # run() with the compiled controller adopts the kernel's end state; step() then goes on from it
+    out = {}
+    for compiled in (False, True):
+        monkeypatch.setenv(kernel.ENV_VAR, "1" if compiled else "0")
+        exp = build(load_scenario("quickstart", ["simulation.duration_s=0.2", *QUIET]))
+        sim = exp.simulator
+        assert (kernel.plan(sim, exp.controller) is not None) == compiled
+        traj = sim.run(exp.controller, exp.reference, exp.q0, duration_s=0.2, rng=np.random.default_rng(1))
+        tau = traj.tau[-1]
+        out[compiled] = np.array([np.concatenate([o.q, o.v, o.wrench]) for o in (sim.step(tau) for _ in range(20))])
+    assert _rel(out[True], out[False]) <= 1e-12

@@ -173,37 +173,42 @@ def _compiled_plant(sim) -> Any:
     )
 
 
-def _bind_state(sim, stepper) -> np.ndarray:
-    """Give ``sim`` state arrays of its own that ``stepper`` writes in place (the current values); returns q."""
+def plant_stepper(sim):
+    """The per-period advance on the compiled plant for the trial ``sim`` has just started (from
+    ``Simulator._start``), or None (module absent, switched off, or :func:`covers_plant` says no).
+
+    The stepper reads and writes state arrays of its own (``sim._compiled_state``: q, v, tool position,
+    velocity, rotation, the applied torque) and the simulator's contact-force buffer in place; after
+    each period the simulator gets NEW q and v arrays, as from the Python plant (``Simulator.run`` lends
+    them to the controller: one that keeps them keeps that step's values). Tool position, velocity and
+    rotation, which nothing outside the simulator sees, are the stepper's arrays themselves."""
+    sim._compiled_stepper = sim._compiled_state = None
+    if not enabled() or not covers_plant(sim) or _load() is None:
+        return None
+    stepper = _module.Stepper(_compiled_plant(sim), int(sim.substeps), float(sim.physics_dt),
+                              sim.integrator == "rk4", float(sim._bound2))
     q, v = np.array(sim._q, dtype=float), np.array(sim._v, dtype=float)
     pos, vel = np.array(sim._pos, dtype=float), np.array(sim._vel, dtype=float)
     rot = np.array(sim._rot, dtype=float, order="C")
     tau = np.zeros(sim.plant.nv)
     stepper.bind(q, v, pos, vel, rot, sim._force_true, tau)  # the contact force: the simulator's own buffer
-    sim._q, sim._v, sim._pos, sim._vel, sim._rot = q, v, pos, vel, rot
-    sim._stepper_tau = tau
-    return q
-
-
-def plant_stepper(sim):
-    """The per-period advance on the compiled plant for the trial ``sim`` has just started (from
-    ``Simulator._start``), or None (module absent, switched off, or :func:`covers_plant` says no).
-    The simulator's state arrays become the stepper's (``sim._compiled_stepper``)."""
-    sim._compiled_stepper = None
-    if not enabled() or not covers_plant(sim) or _load() is None:
-        return None
-    stepper = _module.Stepper(_compiled_plant(sim), int(sim.substeps), float(sim.physics_dt),
-                              sim.integrator == "rk4", float(sim._bound2))
-    state = [_bind_state(sim, stepper)]
+    sim._pos, sim._vel, sim._rot = pos, vel, rot
+    sim._compiled_stepper, sim._compiled_state = stepper, (q, v, tau)
     step_torque = stepper.step_torque
+    given = [sim._q, sim._v]  # the arrays the simulator holds now (the stepper's state is a copy of them)
 
-    def advance(tau: np.ndarray) -> None:
-        if sim._q is not state[0]:  # the state was replaced (a compiled whole trial adopted its end state)
-            state[0] = _bind_state(sim, stepper)
-        step_torque(tau)
-        sim._tau_applied = tau
+    def advance(tau_limited: np.ndarray) -> None:
+        if sim._q is not given[0] or sim._v is not given[1]:
+            # the state was replaced (a compiled whole trial adopted its end state, or the environment's
+            # compiled step ran): the stepper continues from the simulator's
+            q[:], v[:] = sim._q, sim._v
+            pos[:], vel[:], rot[:] = sim._pos, sim._vel, sim._rot
+            sim._pos, sim._vel, sim._rot = pos, vel, rot
+        step_torque(tau_limited)
+        given[0] = sim._q = q.copy()
+        given[1] = sim._v = v.copy()
+        sim._tau_applied = tau_limited
 
-    sim._compiled_stepper = stepper
     return advance
 
 
@@ -250,7 +255,11 @@ def env_stepper(sim, controller, spec: dict, wrench0: np.ndarray):
     noise = sensor._noise if (not exact and sensor._noise is not None) else np.zeros((0, 6))
     stepper.begin_episode(np.ascontiguousarray(wrench0, dtype=float), exact, noise, int(sensor._n_block),
                           int(sensor._k), sensor.filter.y, float(sensor.filter.alpha), sim, sensor)
-    sim._tau = sim._tau_applied = sim._stepper_tau
+    q, v, tau = sim._compiled_state
+    q[:], v[:] = sim._q, sim._v
+    # the environment's step writes the state in place (its observation is a new array of its own)
+    sim._q, sim._v, sim._tau = q, v, tau
+    sim._tau_applied = tau
     return stepper.step_controller
 
 
