@@ -27,6 +27,9 @@ from impctl.sim import kernel
 BUILT = importlib.util.find_spec(kernel.MODULE) is not None
 pytestmark = pytest.mark.skipif(not BUILT, reason="the compiled kernel is not built (make builds it)")
 QUIET = ["outputs.plots=false", "outputs.viewer=false"]
+FRICTION = "plant.friction={kind: viscous_coulomb, viscous: [8, 6, 3, 1, 1.5, 1.2], coulomb: [2, 1.8, 1, 0.3, 0.3, 0.2]}"
+EXPONENTIAL = ("plant.friction={kind: exponential, eta1: [2, 2, 1, 0.2, 0.2, 0.1], eta2: [1.5, 1.5, 1, 0.2, 0.2, 0.1], "
+               "eta3: [1, 1, 0.5, 0.1, 0.1, 0.05], eta4: [30, 30, 30, 30, 30, 30], smoothing_velocity: 0.1}")
 
 
 def _rel(a, b) -> float:
@@ -66,8 +69,12 @@ def _step_api(overrides, compiled, monkeypatch, n=1100):
 @pytest.mark.parametrize(
     "overrides",
     [[], ["simulation.integrator=rk4", "simulation.physics_dt_s=0.00025"], ["environment={kind: free}"],
-     ["environment.stiffness_npm=20000", "environment.damping_nspm=0"]],
-    ids=["quickstart", "rk4-substeps", "free", "stiff-wall"],
+     ["environment.stiffness_npm=20000", "environment.damping_nspm=0"],
+     [FRICTION],  # implicit (the scenario default)
+     [EXPONENTIAL, "simulation.friction_integration=explicit"],
+     ["robot={name: panda, q0: home}"]],  # 7 joints with URDF joint damping
+    ids=["quickstart", "rk4-substeps", "free", "stiff-wall", "friction-implicit", "exponential-explicit",
+         "panda-damping"],
 )
 def test_step_api_python_controller_on_the_compiled_plant(overrides, monkeypatch):
     py, used_py, sim_py = _step_api(overrides, False, monkeypatch)
@@ -164,9 +171,13 @@ def _compare_episodes(ck, py):
       "gym_env.reward=position"],
      ["simulation.duration_s=0.1", "plant.sensors.force_noise_n=0", "plant.sensors.force_cutoff_hz=null"],
      ["simulation.duration_s=0.1", "plant.sensors.force_noise_n=0"],
-     ["simulation.duration_s=0.1", "environment={kind: free}", "plant.sensors.force_cutoff_hz=null"]],
+     ["simulation.duration_s=0.1", "environment={kind: free}", "plant.sensors.force_cutoff_hz=null"],
+     ["simulation.duration_s=0.1", FRICTION,
+      "controller.friction={kind: exponential, eta1: [7, 5, 3, 1, 1, 1], eta2: [3, 3, 2, 0.5, 0.5, 0.5], "
+      "eta3: [2, 2, 1, 0.3, 0.3, 0.3], eta4: [20, 20, 20, 20, 20, 20]}"],
+     ["simulation.duration_s=0.1", "robot={name: panda, q0: home}"]],
     ids=["variable+offset", "variable_kp", "rk4-substeps-position-reward", "exact-sensor", "filter-only",
-         "free-unfiltered"],
+         "free-unfiltered", "friction-and-estimate", "panda-redundant-damping"],
 )
 def test_env_fast_path_matches_the_python_path(overrides, monkeypatch):
     py = _episodes(overrides, False, monkeypatch)

@@ -49,7 +49,7 @@ ones draw the episode seed from the environment's ``np_random``.
 
 **Speed**: when the compiled kernel is installed and covers the scenario (:func:`impctl.sim.kernel.env_stepper`:
 the compiled plant, exact joint sensors, no sensing delay, the built-in Cartesian impedance controller over
-all six axes with a diagonal target inertia, ``record=False``), :meth:`ImpedanceEnv.step` is one call into
+all six task axes with a diagonal target inertia, ``record=False``), :meth:`ImpedanceEnv.step` is one call into
 it (about 5 µs per step on the quickstart) with the same observations, rewards, info and random stream as
 the Python path (tests/test_kernel_stepper.py); anything else, and ``IMPCTL_KERNEL=0``, runs the step API.
 

@@ -195,18 +195,9 @@ def run_trial(p: dict, sim, q0: np.ndarray, v0: np.ndarray, n_steps: int, pd, vd
     name (the controller's ``pose_error`` (n_steps, 6) or ``joint_error`` (n_steps, nv), and
     ``tau_applied`` with a non-ideal actuator). Returns (steps completed, ok)."""
     k = _module
-    plant, env, form = p["plant"], p["env"], p["form"]
+    plant, form = p["plant"], p["form"]
     c = np.ascontiguousarray
-    plane = type(env).__name__ == "SpringDamperPlane"
-    limits = plant.torque_limit if plant.torque_limit is not None else np.zeros(0)
-    cplant = k.Plant(
-        plant.model, plant.frame_id, c(limits, dtype=float), 1 if plane else 0,
-        c(env.normal if plane else np.zeros(3), dtype=float),
-        float(env._offset) if plane else 0.0, float(env.stiffness) if plane else 0.0,
-        float(env.damping) if plane else 0.0,
-    )
-    cplant.set_dissipation(_compiled_friction(k, plant.friction), c(plant.joint_damping, dtype=float),
-                           plant.friction_integration == "implicit")
+    cplant = _compiled_plant(sim)
     cctrl = _controller(k, form, plant.nq, plant.nv)
     joint = form["kind"] != "cartesian_impedance"
     info = np.empty((n_steps, plant.nv if joint else 6))
@@ -249,14 +240,15 @@ def run_trial(p: dict, sim, q0: np.ndarray, v0: np.ndarray, n_steps: int, pd, vd
 
 def covers_plant(sim) -> bool:
     """Whether the compiled plant covers ``sim``'s per-period advance: a rigid :class:`~impctl.sim.plant.Plant`
-    without friction or joint damping, nq = nv, ``semi_implicit_euler`` or ``rk4``, an ideal actuator and
+    (joint friction the kernel evaluates (:func:`uncovered`'s rule), URDF joint damping, either
+    ``friction_integration``), nq = nv, ``semi_implicit_euler`` or ``rk4``, an ideal actuator and
     :class:`~impctl.sim.contact.FreeSpace` or :class:`~impctl.sim.contact.SpringDamperPlane` (the sensors,
     sensing delay, limits and divergence bound stay in Python; whether the module is installed is not asked)."""
     from .contact import FreeSpace, SpringDamperPlane
     from .plant import Plant
 
     plant = sim.plant
-    if type(plant) is not Plant or plant.has_dissipation or plant.nq != plant.nv:
+    if type(plant) is not Plant or _friction_args(plant.friction) is None or plant.nq != plant.nv:
         return False
     return (sim.integrator in ("semi_implicit_euler", "rk4") and sim.actuator.ideal
             and type(sim.environment) in (FreeSpace, SpringDamperPlane))
@@ -264,16 +256,20 @@ def covers_plant(sim) -> bool:
 
 def _compiled_plant(sim) -> Any:
     """The module's Plant for ``sim``'s plant and environment (after the environment's reset: its stiffness
-    scale is in force)."""
+    scale is in force), with the plant's friction and joint damping."""
     plant, env = sim.plant, sim.environment
+    c = np.ascontiguousarray
     plane = type(env).__name__ == "SpringDamperPlane"
     limits = plant.torque_limit if plant.torque_limit is not None else np.zeros(0)
-    return _module.Plant(
-        plant.model, plant.frame_id, np.ascontiguousarray(limits, dtype=float), 1 if plane else 0,
-        np.ascontiguousarray(env.normal if plane else np.zeros(3), dtype=float),
+    cplant = _module.Plant(
+        plant.model, plant.frame_id, c(limits, dtype=float), 1 if plane else 0,
+        c(env.normal if plane else np.zeros(3), dtype=float),
         float(env._offset) if plane else 0.0, float(env.stiffness) if plane else 0.0,
         float(env.damping) if plane else 0.0,
     )
+    cplant.set_dissipation(_compiled_friction(_module, plant.friction), c(plant.joint_damping, dtype=float),
+                           plant.friction_integration == "implicit")
+    return cplant
 
 
 def plant_stepper(sim):
@@ -288,6 +284,8 @@ def plant_stepper(sim):
     sim._compiled_stepper = sim._compiled_state = None
     if not enabled() or not covers_plant(sim) or _load() is None:
         return None
+    if sim.plant.friction is not None and not _numpy_math:
+        return None  # numpy's tanh/exp loops were not found: the friction would not be bit-identical
     stepper = _module.Stepper(_compiled_plant(sim), int(sim.substeps), float(sim.physics_dt),
                               sim.integrator == "rk4", float(sim._bound2))
     q, v = np.array(sim._q, dtype=float), np.array(sim._v, dtype=float)
@@ -328,17 +326,14 @@ def env_stepper(sim, controller, spec: dict, wrench0: np.ndarray):
     form = controller.compiled_form()
     if form.get("inertia_diag") is None:  # set_impedance's closed form needs a diagonal target inertia
         return None
-    if (form["kind"] != "cartesian_impedance" or len(form["rows"]) != 6 or sim.plant.nv != 6
-            or form.get("friction") is not None):
-        return None  # the environment's compiled step: all six axes of a 6-joint arm, no friction estimate
+    if form["kind"] != "cartesian_impedance" or len(form["rows"]) != 6:
+        return None  # the environment's compiled step: the Cartesian impedance over all six task axes
+    if form.get("friction") is not None and not _numpy_math:
+        return None
     gains = spec.get("_gains")
     if gains is None or spec.get("_controller") is not controller:
-        none = _module.Friction(0, 0.0, *([np.zeros(0)] * 4), False)
-        cctrl = _module.CartesianImpedance(
-            form["model"], int(form["frame_id"]), np.ascontiguousarray(form["G"], dtype=float),
-            np.ascontiguousarray(form["R_dT"], dtype=float), float(form["lam2"]), bool(form["force_feedback"]),
-            np.arange(6, dtype=float), np.zeros(0), 0.0, 0.0, none,
-        )
+        # K1's compiled controller (any arm, the null-space posture term, the friction estimate)
+        cctrl = _controller(_module, form, sim.plant.nq, sim.plant.nv)
         gains = _module.VariableGains(cctrl, np.ascontiguousarray(form["inertia_diag"], dtype=float),
                                       np.ascontiguousarray(spec["k0"], dtype=float),
                                       np.ascontiguousarray(spec["xi0"], dtype=float))
