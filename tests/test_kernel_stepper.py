@@ -27,6 +27,9 @@ from impctl.sim import kernel
 BUILT = importlib.util.find_spec(kernel.MODULE) is not None
 pytestmark = pytest.mark.skipif(not BUILT, reason="the compiled kernel is not built (make builds it)")
 QUIET = ["outputs.plots=false", "outputs.viewer=false"]
+FRICTION = "plant.friction={kind: viscous_coulomb, viscous: [8, 6, 3, 1, 1.5, 1.2], coulomb: [2, 1.8, 1, 0.3, 0.3, 0.2]}"
+EXPONENTIAL = ("plant.friction={kind: exponential, eta1: [2, 2, 1, 0.2, 0.2, 0.1], eta2: [1.5, 1.5, 1, 0.2, 0.2, 0.1], "
+               "eta3: [1, 1, 0.5, 0.1, 0.1, 0.05], eta4: [30, 30, 30, 30, 30, 30], smoothing_velocity: 0.1}")
 
 
 def _rel(a, b) -> float:
@@ -39,6 +42,7 @@ class PythonOnlyImpedance(CartesianImpedance):
     """The built-in law through a Python override of step: no compiled form (a user's own controller)."""
 
     def step(self, t, q, v, setpoint, wrench):
+        self.seen.append(q)  # kept without a copy (lent for the call, but the Python plant's are new each step)
         return super().step(t, q, v, setpoint, wrench)
 
 
@@ -65,8 +69,12 @@ def _step_api(overrides, compiled, monkeypatch, n=1100):
 @pytest.mark.parametrize(
     "overrides",
     [[], ["simulation.integrator=rk4", "simulation.physics_dt_s=0.00025"], ["environment={kind: free}"],
-     ["environment.stiffness_npm=20000", "environment.damping_nspm=0"]],
-    ids=["quickstart", "rk4-substeps", "free", "stiff-wall"],
+     ["environment.stiffness_npm=20000", "environment.damping_nspm=0"],
+     [FRICTION],  # implicit (the scenario default)
+     [EXPONENTIAL, "simulation.friction_integration=explicit"],
+     ["robot={name: panda, q0: home}"]],  # 7 joints with URDF joint damping
+    ids=["quickstart", "rk4-substeps", "free", "stiff-wall", "friction-implicit", "exponential-explicit",
+         "panda-damping"],
 )
 def test_step_api_python_controller_on_the_compiled_plant(overrides, monkeypatch):
     py, used_py, sim_py = _step_api(overrides, False, monkeypatch)
@@ -86,10 +94,13 @@ def test_run_with_a_python_controller_uses_the_compiled_plant(monkeypatch):
         exp = build(load_scenario("quickstart", ["simulation.duration_s=0.4", *QUIET]))
         ctrl = exp.controller
         ctrl.__class__ = PythonOnlyImpedance
+        ctrl.seen = []
         assert ctrl.compiled_form() is None and kernel.plan(exp.simulator, ctrl) is None
         trajs[compiled] = exp.simulator.run(ctrl, exp.reference, exp.q0, duration_s=0.4,
                                             rng=np.random.default_rng(2))
         assert (exp.simulator._compiled_stepper is not None) == compiled
+        # the joint states the controller kept are each step's own (new arrays, as from the Python plant)
+        np.testing.assert_array_equal(np.array(ctrl.seen), trajs[compiled].q)
     a, b = trajs[True], trajs[False]
     assert a.status == b.status == "ok" and len(a) == len(b) == 400
     for field in ("q", "v", "tau", "wrench_measured", "wrench_true", "tool_position", "tool_rotation"):
@@ -155,8 +166,18 @@ def _compare_episodes(ck, py):
 @pytest.mark.parametrize(
     "overrides",
     [["simulation.duration_s=0.3", "gym_env.setpoint_offset=true"],
-     ["simulation.duration_s=0.2", "gym_env.action=variable_kp"]],
-    ids=["variable+offset", "variable_kp"],
+     ["simulation.duration_s=0.2", "gym_env.action=variable_kp"],
+     ["simulation.duration_s=0.1", "simulation.integrator=rk4", "simulation.physics_dt_s=0.0005",
+      "gym_env.reward=position"],
+     ["simulation.duration_s=0.1", "plant.sensors.force_noise_n=0", "plant.sensors.force_cutoff_hz=null"],
+     ["simulation.duration_s=0.1", "plant.sensors.force_noise_n=0"],
+     ["simulation.duration_s=0.1", "environment={kind: free}", "plant.sensors.force_cutoff_hz=null"],
+     ["simulation.duration_s=0.1", FRICTION,
+      "controller.friction={kind: exponential, eta1: [7, 5, 3, 1, 1, 1], eta2: [3, 3, 2, 0.5, 0.5, 0.5], "
+      "eta3: [2, 2, 1, 0.3, 0.3, 0.3], eta4: [20, 20, 20, 20, 20, 20]}"],
+     ["simulation.duration_s=0.1", "robot={name: panda, q0: home}"]],
+    ids=["variable+offset", "variable_kp", "rk4-substeps-position-reward", "exact-sensor", "filter-only",
+         "free-unfiltered", "friction-and-estimate", "panda-redundant-damping"],
 )
 def test_env_fast_path_matches_the_python_path(overrides, monkeypatch):
     py = _episodes(overrides, False, monkeypatch)
@@ -232,3 +253,17 @@ def test_env_fast_path_passes_check_env_and_converts_actions(monkeypatch):
     strided[::2] = a
     for action in (a.astype(np.float32), np.round(a).astype(int), strided[::2], list(a)):
         assert env.step(action)[4]["action_clipped"] is False
+
+
+def test_step_after_a_compiled_whole_trial_continues_from_its_end(monkeypatch):
+    # run() with the compiled controller adopts the kernel's end state; step() then goes on from it
+    out = {}
+    for compiled in (False, True):
+        monkeypatch.setenv(kernel.ENV_VAR, "1" if compiled else "0")
+        exp = build(load_scenario("quickstart", ["simulation.duration_s=0.2", *QUIET]))
+        sim = exp.simulator
+        assert (kernel.plan(sim, exp.controller) is not None) == compiled
+        traj = sim.run(exp.controller, exp.reference, exp.q0, duration_s=0.2, rng=np.random.default_rng(1))
+        tau = traj.tau[-1]
+        out[compiled] = np.array([np.concatenate([o.q, o.v, o.wrench]) for o in (sim.step(tau) for _ in range(20))])
+    assert _rel(out[True], out[False]) <= 1e-12
