@@ -44,8 +44,9 @@ class FailureLimits:
     """A task's declared failure conditions (None: not checked).
 
     force_max_n: the pressing force along the task's force axis may not exceed this (N).
-    contact_loss_max_s: after the first contact, the tool may be out of contact (zero force along
-        the axis) for at most this long in one stretch (s); 0 means any separation fails.
+    contact_loss_max_s: after the first contact (the force first above the task's
+        ``contact_threshold_n``), the tool may be out of contact (zero force along the axis) for at
+        most this long in one stretch (s); 0 means any separation fails.
     saturation_fraction_max: at most this fraction of the control samples may have a joint torque
         at the actuator limit (checked when the plant has torque limits).
     position_error_max_m / joint_error_max_rad: bound on the tracking error's maximum (Cartesian
@@ -79,14 +80,17 @@ def saturation_fraction(tau: np.ndarray, torque_limit_nm: np.ndarray | None) -> 
     return float(np.mean(np.any(at_limit, axis=1)))
 
 
-def longest_contact_loss_s(t: np.ndarray, force_n: np.ndarray) -> float:
-    """Longest stretch (s) with zero pressing force after the first sample with force > 0."""
+def longest_contact_loss_s(t: np.ndarray, force_n: np.ndarray, contact_n: float = 0.0) -> float:
+    """Longest stretch (s) with zero pressing force after the first contact: the first sample with
+    force > ``contact_n`` (N; the task's ``contact_threshold_n``, so that light touches during the
+    approach, before the task's contact is made, are not a contact that was lost)."""
     f = np.asarray(force_n, dtype=float).reshape(-1)
     t = np.asarray(t, dtype=float).reshape(-1)
     touching = f > 0.0
-    if not touching.any():
+    made = f > max(0.0, float(contact_n))
+    if not made.any():
         return 0.0
-    first = int(np.argmax(touching))
+    first = int(np.argmax(made))
     off = ~touching[first:]
     if not off.any():
         return 0.0
@@ -134,7 +138,7 @@ def assess_trial(traj: Trajectory, metrics: dict, limits: FailureLimits, task: d
                 reasons.append(f"force {fmax:.4g} N above the limit {limits.force_max_n:g} N "
                                f"(at t = {float(traj.t[int(np.argmax(fn))]):.3f} s)")
         if limits.contact_loss_max_s is not None and np.any(fn > 0.0):
-            lost = longest_contact_loss_s(traj.t, fn)
+            lost = longest_contact_loss_s(traj.t, fn, task.get("contact_threshold_n") or 0.0)
             if lost > limits.contact_loss_max_s:
                 reasons.append(f"lost contact for {lost:.3g} s after the first contact "
                                f"(allowed {limits.contact_loss_max_s:g} s)")

@@ -65,13 +65,18 @@ learner:
     tolerance_xi: 0.05
     steady_window_s: 0.5
     peak_min_amplitude_n: 0.05
-    # robust estimates (deviation, issue #14; null / null gives the literal ones): a zero-phase 10 Hz
-    # low-pass of the measured force, peaks and overshoot counted only above 4 sigma of the filtered
-    # noise, f_d / f_s bounded to [1/2, 2] in (17). With 0.2 N of F/T noise the literal estimates
-    # never meet Remark 3 (benchmarks/roveda_noise.py).
+    # robust estimates (deviations, issue #14; null / null / null gives the literal ones): a zero-phase 10 Hz
+    # low-pass of the measured force; the sensor noise measured before contact and the contact loop's own
+    # force fluctuation set the resolution (4 sigma) an overshoot or peak must exceed; the peaks of (21) and
+    # f_max of (24) from the step response's successive lobes; f_d / f_s bounded to [1/2, 2] in (17); xi
+    # bounded by sqrt(M/K) / (2 T) = 19.8 (the sampled loop's damping limit, from the controller's M, K).
+    # On this bare UR10 the force feedback drives the tool with (M Lambda^-1 - 1) ~ 15 times the sensor
+    # noise, so with 0.2 N of noise the TRUE force fluctuates 0.55-0.75 N rms whatever G_p and xi; the
+    # literal estimates read that as ringing (benchmarks/roveda_noise.py; learning/roveda.py "Robustness").
     force_filter_cutoff_hz: 10.0
     peak_noise_sigmas: 4.0
     force_ratio_max: 2.0
+    damping_ratio_max: auto
 task:
   force_target_n: 10.0
   force_axis: [-1.0, 0.0, 0.0]        # the measured force on the robot is along -x

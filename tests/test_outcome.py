@@ -131,7 +131,8 @@ def test_roveda_force_tracking_with_literal_estimates_under_noise_is_not_ok(tmp_
     force peaks, ξ grows ≈ 10 per trial): Remark 3 is never met, and the run says so."""
     code, console, summary = _run(["ur10_force_tracking", "--set", "plant.sensors.force_noise_n=0.2",
                                    "--set", "learner.params.force_filter_cutoff_hz=null",
-                                   "--set", "learner.params.force_ratio_max=null", "--set", "learner.trials=3"],
+                                   "--set", "learner.params.force_ratio_max=null",
+                                   "--set", "learner.params.damping_ratio_max=null", "--set", "learner.trials=3"],
                                   tmp_path, capsys)
     assert code == 1 and summary["status"] == "not_converged"
     assert summary["status_reason"].startswith("Remark 3's exit conditions (|P_Gp| <= 0.1, |P_xi| <= 0.05) not met")

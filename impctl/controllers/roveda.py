@@ -292,6 +292,11 @@ class RovedaForceTrackingImpedance(CartesianImpedance):
         """The force set-point f^d (N) (:class:`~impctl.controllers.base.TracksForce`)."""
         return self.target_force
 
+    def force_axis_impedance(self) -> tuple[float, float]:
+        """The target inertia M (kg) and stiffness K (N/m) along the force axis (G_d of eq. (20) and
+        the learner's bound on ξ follow from them)."""
+        return self.m_axis, self.k_axis
+
     def set_force_tracking_gains(self, force_gain: float, additional_damping_ratio: float) -> None:
         """G_p (dimensionless) and ξ (dimensionless, ≥ 0) for the next trial; G_d by Roveda eq. (20)."""
         gp, xi = float(force_gain), float(additional_damping_ratio)

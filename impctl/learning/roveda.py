@@ -90,23 +90,59 @@ Three learners, all driven by :func:`impctl.learning.runner.run_trials`:
     "P_ξ ≤ 0.05" would accept any overshoot. On exit the gains are not updated: the learned
     result is the exit trial's G_p and ξ.
 
-    Robustness to F/T-sensor noise (our deviation, issue #14; ``force_filter_cutoff_hz: null``
-    restores the literal estimates). With 0.2 N of white noise on a 125 Hz force, the literal
-    estimates fail: noise wiggles are taken as the force peaks (a_2 > a_1 gives ξ_c < 0, R_ξ > 1
-    and ξ grows ≈ 10 per trial), and f_max carries the noise's own maximum (≈ +4σ, so |P_ξ|
-    ≤ 0.05 is out of reach). The learner therefore estimates from what it measured, cleaned:
+    Robustness to F/T-sensor noise (our deviations, issue #14; ``force_filter_cutoff_hz: null``
+    restores the literal estimates, ``damping_ratio_max: null`` the unbounded (23)). With 0.2 N of
+    white noise on a 125 Hz force the literal estimates fail: noise wiggles are taken as the force
+    peaks (a_2 > a_1 gives ξ_c < 0, R_ξ > 1 and ξ grows ≈ 10 per trial), and f_max carries the
+    noise's own maximum (≈ +4σ, so |P_ξ| ≤ 0.05 is out of reach).
+
+    Why ξ ran to ≈ 42 on the bare UR10 even with filtered estimates (measured, issue #14): the
+    noise the learner sees is not only the sensor's. The impedance of appendix B feeds the measured
+    wrench back to shape the arm's inertia to M (eq. (30)'s −Jᵀh and (32)'s M⁻¹h); a sensor error n
+    then drives the tool with (M Λ⁻¹ − I) n. Along the contact normal of the bare UR10 at q0 the
+    granted model gives (Λ⁻¹)_xx = 1/0.62 kg, so M (Λ⁻¹)_xx − 1 ≈ 15 for M = 10 kg: 0.2 N of sensor
+    noise makes the TRUE force fluctuate 0.55–0.75 N rms, mostly below 3 Hz (with 0.1 kg·m² of
+    armature per joint the factor is ≈ 1). That fluctuation is real, passes any low-pass that keeps
+    the 1–6 Hz contact mode, and ξ hardly changes it (force rms 0.70 N at ξ = 1, 0.54 N at ξ = 15–25,
+    0.61 N at 40). The old threshold (4σ of the force ABOVE the 10 Hz cut-off) did not cover it, so
+    its slow peaks were read as ringing, ξ grew by ≈ 10 per trial, and exit came only once ξ had
+    driven the sampled loop into a 12–25 Hz oscillation whose power inflated that same threshold.
+    The estimates are now:
     - f is low-passed without phase lag (Butterworth, ``filtfilt``, ``force_filter_cutoff_hz``,
       default 10 Hz: the contact modes are ≈ 1–6 Hz for plate stiffness 1e3–2e4 N/m; equal
       attenuation of both peaks leaves their ratio, hence eq. (21), unchanged);
-    - the noise of the filtered force is estimated from the measurement itself, σ_f = g σ̂,
-      σ̂ = 1.4826 MAD(f_raw − f_filtered) and g the filter's white-noise gain; peaks count only
-      when their amplitude above f_s AND their prominence exceed max(peak_min_amplitude_n,
-      ``peak_noise_sigmas`` σ_f);
-    - f_max is the filtered maximum when it stands out of the noise (by the same threshold)
-      above f_s, else f_s (no overshoot);
+    - the sensor's noise σ̂ from the samples BEFORE contact was detected (free space: the measured
+      force is the noise), 1.4826 MAD of the first differences / √2 (robust to light touches during
+      the approach); it cannot be inflated by what the contact loop does;
+    - the loop's own force fluctuation σ_fl: robust σ (1.4826 MAD about a straight line) of the
+      filtered force over the second half of the contact phase;
+    - the resolution r = max(``peak_min_amplitude_n``, ``peak_noise_sigmas`` · max(g σ̂, σ_fl)), g the
+      filter's white-noise gain: an overshoot or peak must exceed r to count;
+    - f_s (17), (19): the mean of the filtered force over the settled half of the contact phase
+      (at least ``steady_window_s``; the last 0.5 s alone sits on a slow fluctuation, ±0.5 N);
+    - the peaks of (21) and f_max of (24) are taken from the step response's successive LOBES
+      (:func:`response_lobes`: excursions above f_s, one ending when the force falls below
+      f_s − max(g σ̂, σ_fl)), not from the whole trial: a_1 = the first lobe (the step's overshoot),
+      a_2 = the next; f_max = f_s + a_1 if a_1 > r, else f_s. Deviation from (24), which takes the
+      trial's maximum: under noise that is the fluctuation's extreme (it grows with the trial's
+      length), which ξ does not govern; (16) is about the transient;
+    - (23) is projected onto [0, ξ_max], ξ_max = √(M/K) / (2T) (``damping_ratio_max: auto``; M, K
+      the controller's target inertia and stiffness along the force axis, T the control period).
+      Derivation: in contact the command holds the acceleration −(G_d/M) ẋ for one period, so the
+      velocity changes per period by 1 − G_d T / M; the damping acts as damping (ẋ decays without
+      reversing its sign every period) only while G_d T / M ≤ 1, with (20) G_d = 2ξ√(KM). For V-B's
+      M = 10 kg, K = 100 N/m at 125 Hz: ξ_max = 19.8 (by the same argument the sampled loop is unstable
+      beyond 39.5, where the unbounded rule took ξ). The critical value of (16) for the coupled system (14),
+      ξ_crit = √(1 + K_e/K) for D_e = 0 (√(1 + K_e/K)·√(1 + m_e/M) if a part of mass m_e moves with
+      the tool), is 3.3–14 for K_e = 1e3–2e4 N/m (8.4 with the scenario's 5 kg plate at 5e3 N/m,
+      where the armature robot settles at 9.2–10.6): inside [0, ξ_max];
     - the correction of G_p per trial is bounded: f^d / f_s is clipped to
       [1 / ``force_ratio_max``, ``force_ratio_max``] in (17) (a trial that lost contact,
       f_s ≈ 0, otherwise multiplies G_p by hundreds and the next trial diverges).
+    What this cannot do: on the bare UR10 the resolution r is 2–3.5 N at 0.2 N of noise (20–35 % of
+    f_d): Remark 3's 5 % bar on the peak is then judged at r, and the exit message says so. The true
+    force keeps fluctuating by the loop's (M Λ⁻¹ − I) n whatever G_p and ξ; only the controller's
+    target inertia (or the arm's own, e.g. rotor inertia) changes that.
 
 Simulation notes (UR10 with Table I friction, measured; see benchmarks/roveda_reproduction.py):
 Table I's friction on the example-robot-data UR10 is stiff compared with the link inertias
@@ -548,6 +584,44 @@ def coupled_damping_ratio(t: np.ndarray, force: np.ndarray, f_s: float, f_start:
     return 1.0, 0
 
 
+def response_lobes(force: np.ndarray, f_s: float, hysteresis: float) -> np.ndarray:
+    """Amplitudes (N) of the successive excursions of a step response above its steady state f_s.
+
+    An excursion (lobe) starts when ``force`` reaches f_s and ends when it falls below
+    f_s − ``hysteresis`` (N): wiggles within the noise band do not split one lobe into several, and
+    a response that stays within the band after its rise is one lobe. Its amplitude is its maximum
+    minus f_s. The first lobe is the step's overshoot, the second the next period's peak (eq. (21)
+    takes a_1, a_2 of successive periods)."""
+    g = np.asarray(force, dtype=float) - f_s
+    out = []
+    i, n = 0, g.size
+    while i < n:
+        above = np.flatnonzero(g[i:] >= 0.0)
+        if not above.size:
+            break
+        start = i + int(above[0])
+        below = np.flatnonzero(g[start:] < -hysteresis)
+        end = start + int(below[0]) if below.size else n
+        out.append(float(np.max(g[start:end])))
+        i = end
+    return np.asarray(out)
+
+
+def damping_from_lobes(amps: np.ndarray, rise: float, threshold: float) -> tuple[float, int]:
+    """ξ_c and the number of peaks used, from :func:`response_lobes` amplitudes: a lobe counts when
+    its amplitude exceeds ``threshold`` (N). Two successive lobes that count: Roveda eq. (21) on
+    a_1, a_2. Only the first: the overshoot of the step of height ``rise`` (N),
+    ξ_c = −ln(OS)/√(π² + ln² OS), OS = a_1/rise. None: 1.0 (no overshoot out of the noise)."""
+    if amps.size == 0 or amps[0] <= threshold:
+        return 1.0, 0
+    if amps.size >= 2 and amps[1] > threshold:
+        return float(logarithmic_decrement_damping(amps[:2])), 2   # Roveda eq. (21)
+    if rise <= threshold:
+        return 0.0, 1
+    ln_os = math.log(amps[0] / rise)
+    return float(-ln_os / math.sqrt(math.pi**2 + ln_os**2)), 1
+
+
 @register("learner", "roveda_force_tracking")
 class RovedaForceTrackingLearner(Learner):
     """Roveda section IV: learns G_p (eqs. (17)–(19)) and ξ (eqs. (21)–(24)); module docstring.
@@ -558,9 +632,13 @@ class RovedaForceTrackingLearner(Learner):
     (Remark 3: 0.05); steady_window_s (s) for f_s; peak_min_amplitude_n (N);
     force_filter_cutoff_hz (Hz, zero-phase low-pass of the measured force; null: the literal raw
     estimates); peak_noise_sigmas (peaks and overshoot must exceed this many σ of the filtered
-    noise); force_ratio_max (bound on f^d / f_s in (17), ≥ 1; null: unbounded).
+    noise); force_ratio_max (bound on f^d / f_s in (17), ≥ 1; null: unbounded);
+    damping_ratio_max (upper bound of ξ in (23): "auto" = √(M/K) / (2T) from the controller's
+    force-axis impedance, a number, or null: unbounded).
     Metrics per trial: Gp, xi (the values USED), xi_c, n_peaks, f_s, f_max (N), P_Gp, P_xi,
-    R_Gp, R_xi, contact_time_s, force_noise_n (σ̂ of the measured force, N).
+    R_Gp, R_xi, contact_time_s, force_noise_n (σ̂ of the sensor's noise, before contact, N),
+    force_fluctuation_n (σ_fl of the contact loop's force, N), overshoot_resolution_n (r, N),
+    xi_max (the bound used, or None).
     """
     metric_names = ("Gp", "xi", "xi_c", "n_peaks", "f_s", "f_max", "P_Gp", "P_xi", "R_Gp", "R_xi", "contact_time_s")
 
@@ -571,7 +649,8 @@ class RovedaForceTrackingLearner(Learner):
                  damping_ratio_init: float = 1.0, gain_rate_gp: float = 1.0, gain_rate_xi: float = 10.0,
                  tolerance_gp: float = 0.1, tolerance_xi: float = 0.05, steady_window_s: float = 0.5,
                  peak_min_amplitude_n: float = 0.05, force_filter_cutoff_hz: float | None = 10.0,
-                 peak_noise_sigmas: float = 4.0, force_ratio_max: float | None = 2.0):
+                 peak_noise_sigmas: float = 4.0, force_ratio_max: float | None = 2.0,
+                 damping_ratio_max: float | str | None = "auto"):
         super().__init__(context)
         self.f_d = _check_positive("target_force_n", target_force_n)
         self.gp = float(force_gain_init)
@@ -606,8 +685,47 @@ class RovedaForceTrackingLearner(Learner):
             self.ratio_max = _check_positive("force_ratio_max", force_ratio_max)
             if self.ratio_max < 1:
                 raise ImpctlError(f"learner.params.force_ratio_max: expected >= 1 or null, got {force_ratio_max!r}")
+        if damping_ratio_max is None or damping_ratio_max == "auto":
+            self.xi_max_param = damping_ratio_max
+        else:
+            self.xi_max_param = _check_positive("damping_ratio_max", damping_ratio_max)
+        self.xi_max: float | None = self.xi_max_param if isinstance(self.xi_max_param, float) else None
         self.history: list[dict] = []
         self.exit_trial: int | None = None
+
+    @staticmethod
+    def sampled_damping_bound(inertia_kg: float, stiffness_npm: float, control_dt_s: float) -> float:
+        """ξ_max = √(M/K) / (2T): the largest additional damping ratio of (20) that the sampled loop
+        still realises as damping (dimensionless; module docstring, "Robustness")."""
+        return math.sqrt(inertia_kg / stiffness_npm) / (2.0 * control_dt_s)
+
+    def _sensor_noise(self, f_raw: np.ndarray, f_filtered: np.ndarray, i0: int) -> float:
+        """σ̂ of the F/T sensor's noise (N): from the samples before contact was detected (the tool in
+        free space: the measured force is the noise, apart from grazing touches) as 1.4826 MAD of the
+        first differences / √2 (white noise: var Δf = 2σ², a touch's smooth force barely moves the
+        median); with fewer than 16 such samples, from the part of the contact phase above the cut-off."""
+        pre = f_raw[:i0]
+        if pre.size >= 16:
+            d = np.diff(pre)
+            return 1.4826 * float(np.median(np.abs(d - np.median(d)))) / math.sqrt(2.0)
+        resid = (f_raw - f_filtered)[i0:]
+        if not resid.size:
+            return 0.0
+        # the residual holds the noise above the cut-off only: variance σ²(1 − g²)
+        mad = 1.4826 * float(np.median(np.abs(resid - np.median(resid))))
+        return mad / math.sqrt(max(1.0 - self.noise_gain**2, 1e-6))
+
+    @staticmethod
+    def _settled_fluctuation(f_contact: np.ndarray) -> float:
+        """Robust σ (N) of the filtered force over the second half of the contact phase, about a
+        straight line (a slow creep is not fluctuation): the closed loop's own stochastic force
+        fluctuation, which ξ does not remove and which peak-picking must not read as ringing."""
+        half = f_contact[f_contact.size // 2:]
+        if half.size < 8:
+            return 0.0
+        x = np.arange(half.size, dtype=float)
+        r = half - np.polyval(np.polyfit(x, half, 1), x)
+        return 1.4826 * float(np.median(np.abs(r - np.median(r))))
 
     def prepare(self, controller, k: int) -> None:
         if not isinstance(controller, TracksForce):
@@ -617,6 +735,12 @@ class RovedaForceTrackingLearner(Learner):
         if abs(ctrl_fd - self.f_d) > 1e-12 * self.f_d:
             raise ImpctlError(f"learner.params.target_force_n ({self.f_d} N) differs from the controller's "
                               f"target_force_n ({ctrl_fd} N)")
+        if self.xi_max_param == "auto" and self.xi_max is None:
+            axis = getattr(controller, "force_axis_impedance", None)
+            if axis is not None:
+                m_axis, k_axis = axis()
+                self.xi_max = self.sampled_damping_bound(m_axis, k_axis, self.context.control_dt_s)
+                self.xi = min(self.xi, self.xi_max)
         controller.set_force_tracking_gains(self.gp, self.xi)
 
     def update(self, k: int, trajectory) -> dict:
@@ -640,26 +764,33 @@ class RovedaForceTrackingLearner(Learner):
         dt = trajectory.metadata.get("control_dt_s", self.context.control_dt_s)
         n_win = max(1, int(round(self.window / dt)))
         f_raw = f
-        noise = 0.0
+        noise, fluct = 0.0, 0.0
         threshold, prominence = self.min_amp, None
         if self.filter is not None and f.size > 3 * len(self.filter[0]) + 1:
             from scipy.signal import filtfilt  # deferred: heavy SciPy import
 
-            # zero-phase low-pass and the noise it leaves (module docstring, "Robustness")
+            # zero-phase low-pass, the sensor's noise floor and the contact loop's own stochastic
+            # fluctuation (module docstring, "Robustness")
             f = filtfilt(*self.filter, f_raw)
-            resid = (f_raw - f)[i0:]
-            if resid.size:
-                # the residual holds the noise above the cut-off only: variance σ²(1 − g²)
-                mad = 1.4826 * float(np.median(np.abs(resid - np.median(resid))))
-                noise = mad / math.sqrt(max(1.0 - self.noise_gain**2, 1e-6))
-            threshold = max(self.min_amp, self.noise_sigmas * self.noise_gain * noise)
+            noise = self._sensor_noise(f_raw, f, i0)
+            fluct = self._settled_fluctuation(f[i0:])
+            threshold = max(self.min_amp, self.noise_sigmas * self.noise_gain * noise, self.noise_sigmas * fluct)
             prominence = threshold
-        tail = f[max(i0, f.size - n_win):]
-        f_s = float(np.mean(tail))
-        f_max = float(np.max(f[i0:]))
-        if prominence is not None and f_max - f_s <= threshold:
-            f_max = f_s        # no overshoot out of the noise
-        xi_c, n_peaks = coupled_damping_ratio(t[i0:], f[i0:], f_s, float(f[i0]), threshold, prominence)
+        if prominence is None:
+            # the paper's estimates: f_s over the last steady_window_s, f_max over the whole trial (24)
+            tail = f[max(i0, f.size - n_win):]
+            f_s = float(np.mean(tail))
+            f_max = float(np.max(f[i0:]))
+            xi_c, n_peaks = coupled_damping_ratio(t[i0:], f[i0:], f_s, float(f[i0]), threshold)
+        else:
+            # robust: f_s over the settled half of the contact phase (at least steady_window_s), the
+            # peaks of (21) and f_max of (24) from the step response's successive lobes
+            fc = f[i0:]
+            tail = fc[min(fc.size // 2, max(0, fc.size - n_win)):]
+            f_s = float(np.mean(tail))
+            amps = response_lobes(fc, f_s, max(self.min_amp, fluct, self.noise_gain * noise))
+            xi_c, n_peaks = damping_from_lobes(amps, f_s - float(fc[0]), threshold)
+            f_max = f_s + float(amps[0]) if amps.size and amps[0] > threshold else f_s
         ratio = self.f_d / f_s if f_s > 0 else math.inf
         if self.ratio_max is not None:
             ratio = min(max(ratio, 1.0 / self.ratio_max), self.ratio_max)   # deviation: bounded step
@@ -670,16 +801,22 @@ class RovedaForceTrackingLearner(Learner):
         done = abs(P_gp) <= self.tol_gp and abs(P_xi) <= self.tol_xi   # Remark 3
         rec = {**used, "xi_c": xi_c, "n_peaks": n_peaks, "f_s": f_s, "f_max": f_max, "P_Gp": P_gp,
                "P_xi": P_xi, "R_Gp": R_gp if math.isfinite(R_gp) else None, "R_xi": R_xi,
-               "contact_time_s": float(t[i0]), "force_noise_n": noise}
+               "contact_time_s": float(t[i0]), "force_noise_n": noise, "force_fluctuation_n": fluct,
+               "overshoot_resolution_n": threshold, "xi_max": self.xi_max}
         if done:
             self.exit_trial = k
             reason = (f"exit conditions met at trial {k}: |P_Gp| = {abs(P_gp):.4f} <= {self.tol_gp:g}, "
                       f"|P_xi| = {abs(P_xi):.4f} <= {self.tol_xi:g}")
+            if threshold > self.tol_xi * self.f_d:
+                reason += (f" (overshoot resolution {threshold:.2g} N under the measured noise: the sensor's "
+                           f"{noise:.2g} N, the contact loop's force fluctuation {fluct:.2g} N rms)")
             rec.update(stop=True, stop_reason=reason)
         else:
             if math.isfinite(R_gp):
                 self.gp = self.gp + self.g_gp * R_gp                # Roveda eq. (18)
-            self.xi = max(0.0, self.xi + self.g_xi * R_xi)         # Roveda eq. (23)
+            xi = self.xi + self.g_xi * R_xi                         # Roveda eq. (23)
+            # deviation: (23) projected onto [0, ξ_max] (ξ_max: the sampled loop's bound, prepare())
+            self.xi = min(max(0.0, xi), self.xi_max) if self.xi_max is not None else max(0.0, xi)
         self.history.append(rec)
         return rec
 
