@@ -6,9 +6,13 @@
 For each Gaussian force noise σ (N, ``plant.sensors.force_noise_n``) and seed, the bundled scenario
 runs as shipped (at most 8 trials, Remark 3's exit |P_Gp| <= 0.1, |P_xi| <= 0.05) with the robust
 estimates (default learner) and with the literal ones (``learner.params.force_filter_cutoff_hz=null``,
-``force_ratio_max=null``, ``damping_ratio_max=null``). Printed per σ: runs that met the exit conditions (of the seeds), trials to
-exit (median, max), the run statuses, the learned ξ and G_p (median), and the true force's
-overshoot over f_d of the last trial (median, max; N). The noise draws differ per seed.
+``force_ratio_max=null``, ``damping_ratio_max=null``); ``--set KEY=VALUE`` (repeatable) runs a variant
+(e.g. ``environment.stiffness_npm=20000``, or ``robot.armature_kgm2=0.1`` with
+``simulation.physics_dt_s=0.00025``). Printed per σ: runs that met the exit conditions (of the
+seeds), trials to exit (median, max), the learned ξ (median) and the largest ξ any trial used, G_p
+(median), the TRUE force's overshoot over f_d in the last trial (median, max; N), the TRUE force's
+peak over all trials, the trials that lost contact, and the run statuses. The noise draws differ per
+seed.
 """
 
 from __future__ import annotations
