@@ -17,6 +17,7 @@ NAMED: dict[str, str] = {
     "Gp": DIMENSIONLESS,       # force-tracking gain G_p
     "xi": DIMENSIONLESS,       # damping ratio ξ
     "xi_c": DIMENSIONLESS,     # coupled damping ratio estimated from the force response
+    "xi_max": DIMENSIONLESS,   # the bound of ξ in Roveda eq. (23) (learning/roveda.py, sampled-loop limit)
     "f_s": "N",                # steady-state interaction force
     "f_max": "N",              # peak interaction force
     "P_Gp": DIMENSIONLESS,     # (f^d − f_s) / f^d, Roveda eq. (19)
