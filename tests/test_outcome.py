@@ -142,9 +142,10 @@ def test_roveda_force_tracking_with_literal_estimates_under_noise_is_not_ok(tmp_
 
 
 def test_roveda_force_tracking_meets_remark_3_under_noise_with_robust_estimates(tmp_path, capsys):
-    # the learner's noise robustness on the robot this test was written for: the UR10 with 0.1 kg·m²
-    # of armature at 0.25 ms (issue #12 removed it from the scenario; on the bare UR10 Remark 3 is
-    # still met, in 5 trials, but the exit trial's true force peaks at 13.07 N, 31 % over f_d)
+    # the learner's noise robustness on a robot whose contact step rings at ξ = 1: the UR10 with 0.1 kg·m²
+    # of armature at 0.25 ms (issue #12 removed it from the scenario; on the bare UR10 the step does not
+    # overshoot, Remark 3 is met in trial 1 with ξ = 1, and the true force peaks at 12.1 N from the
+    # loop's noise gain, not from ringing: tests/test_roveda_noise.py)
     code, console, summary = _run(["ur10_force_tracking", "--set", "plant.sensors.force_noise_n=0.2",
                                    "--set", "robot.armature_kgm2=0.1", "--set", "simulation.physics_dt_s=0.00025"],
                                   tmp_path, capsys)

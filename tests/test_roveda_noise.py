@@ -145,3 +145,12 @@ def test_bare_ur10_meets_remark_3_with_0_2_n_of_noise(tmp_path, capsys):
     # the TRUE force stays far from the failure bound (30 N) and settles near f_d
     assert max(t["force_max_n"] for t in summary["trials"]) < 20.0
     assert abs(last["force_final_n"] - 10.0) < 3.0
+
+
+def test_damping_ratio_max_rejects_bad_input():
+    from impctl.exceptions import ImpctlError
+
+    for bad in ("max", -1.0, 0.0):
+        with pytest.raises(ImpctlError, match="damping_ratio_max"):
+            RovedaForceTrackingLearner(_ctx(), damping_ratio_max=bad)
+    assert RovedaForceTrackingLearner(_ctx(), damping_ratio_max=12.0).xi_max == 12.0

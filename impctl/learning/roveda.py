@@ -685,11 +685,13 @@ class RovedaForceTrackingLearner(Learner):
             self.ratio_max = _check_positive("force_ratio_max", force_ratio_max)
             if self.ratio_max < 1:
                 raise ImpctlError(f"learner.params.force_ratio_max: expected >= 1 or null, got {force_ratio_max!r}")
-        if damping_ratio_max is None or damping_ratio_max == "auto":
-            self.xi_max_param = damping_ratio_max
-        else:
-            self.xi_max_param = _check_positive("damping_ratio_max", damping_ratio_max)
-        self.xi_max: float | None = self.xi_max_param if isinstance(self.xi_max_param, float) else None
+        # "auto": derived in prepare() from the controller's force-axis impedance; None: unbounded (23)
+        if isinstance(damping_ratio_max, str) and damping_ratio_max != "auto":
+            raise ImpctlError(f"learner.params.damping_ratio_max: expected 'auto', a number > 0 or null, "
+                              f"got {damping_ratio_max!r}")
+        self.xi_max_auto = damping_ratio_max == "auto"
+        self.xi_max: float | None = (None if damping_ratio_max is None or self.xi_max_auto
+                                     else _check_positive("damping_ratio_max", damping_ratio_max))
         self.history: list[dict] = []
         self.exit_trial: int | None = None
 
@@ -735,7 +737,7 @@ class RovedaForceTrackingLearner(Learner):
         if abs(ctrl_fd - self.f_d) > 1e-12 * self.f_d:
             raise ImpctlError(f"learner.params.target_force_n ({self.f_d} N) differs from the controller's "
                               f"target_force_n ({ctrl_fd} N)")
-        if self.xi_max_param == "auto" and self.xi_max is None:
+        if self.xi_max_auto and self.xi_max is None:
             axis = getattr(controller, "force_axis_impedance", None)
             if axis is not None:
                 m_axis, k_axis = axis()
