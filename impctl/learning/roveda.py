@@ -134,7 +134,7 @@ Three learners, all driven by :func:`impctl.learning.runner.run_trials`:
       M = 10 kg, K = 100 N/m at 125 Hz: ξ_max = 19.8 (by the same argument the sampled loop is unstable
       beyond 39.5, where the unbounded rule took ξ). The critical value of (16) for the coupled system (14),
       ξ_crit = √(1 + K_e/K) for D_e = 0 (√(1 + K_e/K)·√(1 + m_e/M) if a part of mass m_e moves with
-      the tool), is 3.3–14 for K_e = 1e3–2e4 N/m (8.4 with the scenario's 5 kg plate at 5e3 N/m,
+      the tool), is 3.3–14 for K_e = 1e3–2e4 N/m (8.5 with the scenario's 5 kg plate at 5e3 N/m,
       where the armature robot settles at 9.2–10.6): inside [0, ξ_max];
     - the correction of G_p per trial is bounded: f^d / f_s is clipped to
       [1 / ``force_ratio_max``, ``force_ratio_max``] in (17) (a trial that lost contact,
