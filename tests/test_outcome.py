@@ -43,6 +43,16 @@ def test_contact_loss_counts_the_longest_gap_after_the_first_touch():
     assert longest_contact_loss_s(t, np.zeros(10)) == 0.0
 
 
+def test_contact_loss_counts_from_the_tasks_contact_threshold():
+    """Light touches during the approach (below the task's contact_threshold_n) are not a contact that
+    was lost; a separation after the force first passed the threshold is."""
+    t = np.arange(12) * 0.1
+    f = np.array([0, 2, 0, 0, 0, 6, 8, 0, 0, 7, 9, 9], float)   # a 2 N touch, contact at 6 N, a 0.2 s gap
+    assert longest_contact_loss_s(t, f) == pytest.approx(0.3)               # from the first touch
+    assert longest_contact_loss_s(t, f, contact_n=5.0) == pytest.approx(0.2)
+    assert longest_contact_loss_s(t, np.array([0, 2, 0, 0, 3, 0], float), contact_n=5.0) == 0.0
+
+
 def test_saturation_fraction_is_the_share_of_samples_with_a_joint_at_its_limit():
     tau = np.array([[1.0, 0.0], [2.0, 0.0], [0.5, -3.0], [0.0, 0.0]])
     assert saturation_fraction(tau, np.array([2.0, 3.0])) == 0.5
