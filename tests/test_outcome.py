@@ -43,6 +43,16 @@ def test_contact_loss_counts_the_longest_gap_after_the_first_touch():
     assert longest_contact_loss_s(t, np.zeros(10)) == 0.0
 
 
+def test_contact_loss_counts_from_the_tasks_contact_threshold():
+    """Light touches during the approach (below the task's contact_threshold_n) are not a contact that
+    was lost; a separation after the force first passed the threshold is."""
+    t = np.arange(12) * 0.1
+    f = np.array([0, 2, 0, 0, 0, 6, 8, 0, 0, 7, 9, 9], float)   # a 2 N touch, contact at 6 N, a 0.2 s gap
+    assert longest_contact_loss_s(t, f) == pytest.approx(0.3)               # from the first touch
+    assert longest_contact_loss_s(t, f, contact_n=5.0) == pytest.approx(0.2)
+    assert longest_contact_loss_s(t, np.array([0, 2, 0, 0, 3, 0], float), contact_n=5.0) == 0.0
+
+
 def test_saturation_fraction_is_the_share_of_samples_with_a_joint_at_its_limit():
     tau = np.array([[1.0, 0.0], [2.0, 0.0], [0.5, -3.0], [0.0, 0.0]])
     assert saturation_fraction(tau, np.array([2.0, 3.0])) == 0.5
@@ -131,7 +141,8 @@ def test_roveda_force_tracking_with_literal_estimates_under_noise_is_not_ok(tmp_
     force peaks, ξ grows ≈ 10 per trial): Remark 3 is never met, and the run says so."""
     code, console, summary = _run(["ur10_force_tracking", "--set", "plant.sensors.force_noise_n=0.2",
                                    "--set", "learner.params.force_filter_cutoff_hz=null",
-                                   "--set", "learner.params.force_ratio_max=null", "--set", "learner.trials=3"],
+                                   "--set", "learner.params.force_ratio_max=null",
+                                   "--set", "learner.params.damping_ratio_max=null", "--set", "learner.trials=3"],
                                   tmp_path, capsys)
     assert code == 1 and summary["status"] == "not_converged"
     assert summary["status_reason"].startswith("Remark 3's exit conditions (|P_Gp| <= 0.1, |P_xi| <= 0.05) not met")
@@ -141,9 +152,10 @@ def test_roveda_force_tracking_with_literal_estimates_under_noise_is_not_ok(tmp_
 
 
 def test_roveda_force_tracking_meets_remark_3_under_noise_with_robust_estimates(tmp_path, capsys):
-    # the learner's noise robustness on the robot this test was written for: the UR10 with 0.1 kg·m²
-    # of armature at 0.25 ms (issue #12 removed it from the scenario; on the bare UR10 Remark 3 is
-    # still met, in 5 trials, but the exit trial's true force peaks at 13.07 N, 31 % over f_d)
+    # the learner's noise robustness on a robot whose contact step rings at ξ = 1: the UR10 with 0.1 kg·m²
+    # of armature at 0.25 ms (issue #12 removed it from the scenario; on the bare UR10 the step does not
+    # overshoot, Remark 3 is met in trial 1 with ξ = 1, and the true force peaks at 12.1 N from the
+    # loop's noise gain, not from ringing: tests/test_roveda_noise.py)
     code, console, summary = _run(["ur10_force_tracking", "--set", "plant.sensors.force_noise_n=0.2",
                                    "--set", "robot.armature_kgm2=0.1", "--set", "simulation.physics_dt_s=0.00025"],
                                   tmp_path, capsys)
