@@ -35,7 +35,7 @@ $(KERNEL_STAMP): $(STAMP) $(KERNEL_SOURCES)
 	@touch $(KERNEL_STAMP)
 
 demo: $(KERNEL_STAMP)
-	@echo "running scenarios/ur10_force_tracking.yaml (about 30 s on an idle 2-core machine: learning trials, plots, viewer) -> results/ur10_force_tracking/"
+	@echo "running scenarios/ur10_force_tracking.yaml (a few seconds on an idle 2-core machine: learning trials until the exit conditions, plots, viewer) -> results/ur10_force_tracking/"
 	$(BIN)/impctl run scenarios/ur10_force_tracking.yaml --out results/ur10_force_tracking
 
 # Debian's Chromium + ChromeDriver for the real-browser test (installed when missing and root).
