@@ -115,24 +115,40 @@ def _friction_args(model) -> tuple | None:
     return None
 
 
-def uncovered(sim, controller) -> str | None:
-    """Why the kernel does not cover a trial of ``sim`` with ``controller`` (the rules of the module
-    docstring), or None when it does; whether the module is installed is not asked."""
-    from .contact import FreeSpace, SpringDamperPlane
+def _plant_uncovered(sim) -> str | None:
+    """Why the compiled plant cannot stand in for ``sim``'s plant and integrator (the rules the whole
+    trial and the per-period stepper share), or None."""
     from .plant import Plant
 
-    plant, env = sim.plant, sim.environment
+    plant = sim.plant
     if type(plant) is not Plant:
         return f"the plant is a {type(plant).__name__} (the kernel has the rigid Plant only)"
     if _friction_args(plant.friction) is None:
         return f"the plant's friction model {type(plant.friction).__name__} has no compiled form"
     if sim.integrator not in ("semi_implicit_euler", "rk4"):
         return f"integrator {sim.integrator!r}"
+    return None
+
+
+def _environment_covered(env) -> bool:
+    """Free space or a Kelvin–Voigt plane: the environments the compiled plant has."""
+    from .contact import FreeSpace, SpringDamperPlane
+
+    return type(env) in (FreeSpace, SpringDamperPlane)
+
+
+def uncovered(sim, controller) -> str | None:
+    """Why the kernel does not cover a trial of ``sim`` with ``controller`` (the rules of the module
+    docstring), or None when it does; whether the module is installed is not asked."""
+    plant, env = sim.plant, sim.environment
+    reason = _plant_uncovered(sim)
+    if reason is not None:
+        return reason
     if sim._sense_line.delay:
         return "a sensing delay"
     if not sim.joint_sensor.exact:
         return "noisy or filtered joint sensors"
-    if type(env) not in (FreeSpace, SpringDamperPlane):
+    if not _environment_covered(env):
         return f"the environment is a {type(env).__name__} (the kernel has free space and SpringDamperPlane)"
     form = controller.compiled_form() if hasattr(controller, "compiled_form") else None
     if form is None or form.get("kind") not in KINDS:
@@ -244,14 +260,9 @@ def covers_plant(sim) -> bool:
     ``friction_integration``), nq = nv, ``semi_implicit_euler`` or ``rk4``, an ideal actuator and
     :class:`~impctl.sim.contact.FreeSpace` or :class:`~impctl.sim.contact.SpringDamperPlane` (the sensors,
     sensing delay, limits and divergence bound stay in Python; whether the module is installed is not asked)."""
-    from .contact import FreeSpace, SpringDamperPlane
-    from .plant import Plant
-
-    plant = sim.plant
-    if type(plant) is not Plant or _friction_args(plant.friction) is None or plant.nq != plant.nv:
+    if _plant_uncovered(sim) is not None or sim.plant.nq != sim.plant.nv:
         return False
-    return (sim.integrator in ("semi_implicit_euler", "rk4") and sim.actuator.ideal
-            and type(sim.environment) in (FreeSpace, SpringDamperPlane))
+    return sim.actuator.ideal and _environment_covered(sim.environment)
 
 
 def _compiled_plant(sim) -> Any:
